@@ -1,0 +1,237 @@
+"""The simulated three-drum ground unit and kite: ``reset()``, then ``step(commands, dt)``.
+
+A step holds the commands constant over ``dt``, integrates the plant with fixed RK4 steps no
+longer than ``sim.step``, advances the wind and returns the true state and the sensor samples
+that fell due. A crash (elevation at or below the ground), a non-finite state, a line shorter
+than the minimum or an elevation past the limit ends the run: :class:`SimulationEnded` carries
+the reason and the last valid truth stays available as :attr:`Simulator.truth`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import model as m
+from .errors import SimulationEnded
+from .params import InitialState, SystemParams
+from .sensors import Measurements, SensorSuite
+from .wind import WindField
+
+
+@dataclass(frozen=True, slots=True)
+class Commands:
+    """What the ground unit is told to do.
+
+    delta_ref : float
+        steering reference ``delta_ref`` [m]; ``> 0`` shortens the left line and turns the wing
+        counter-clockwise as seen from the GU.
+    motor_torque : float
+        main motor torque reference ``T_m`` [N m]; ``> 0`` pulls the line in (brakes reel-out).
+    """
+
+    delta_ref: float = 0.0
+    motor_torque: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Truth:
+    """True state and internals of the simulated system at time ``t`` (SI units, radians)."""
+
+    t: float
+    theta: float
+    phi: float
+    r: float
+    theta_dot: float
+    phi_dot: float
+    r_dot: float
+    line_released: float
+    reel_speed: float
+    delta: float
+    delta_dot: float
+    line_force: float
+    motor_torque: float
+    taut: bool
+    position: tuple[float, float, float]
+    velocity: tuple[float, float, float]
+    wind_at_kite: tuple[float, float, float]
+    wind_at_anemometer: tuple[float, float, float]
+    alpha: float
+    c_l: float
+    c_d_eq: float
+    apparent_wind: float
+    psi: float
+    steering_lengths: tuple[float, float]
+    steering_tension: float
+
+
+def state_from_initial(init: InitialState) -> np.ndarray:
+    """Plant state vector of an :class:`InitialState` (line taut: ``l = r``)."""
+    x = np.zeros(m.N_STATE)
+    x[m.TH], x[m.PH], x[m.R] = init.theta, init.phi, init.r
+    x[m.THD], x[m.PHD], x[m.RD] = init.theta_dot, init.phi_dot, init.r_dot
+    x[m.L], x[m.LD] = init.r, init.r_dot
+    x[m.DM] = init.delta
+    return x
+
+
+class Simulator:
+    """Deterministic simulation of ground unit, tether, wing and wind for a given seed.
+
+    Parameters
+    ----------
+    params : SystemParams
+    seed : int, optional
+        Overrides ``params.sim.seed``.
+    """
+
+    def __init__(self, params: SystemParams | None = None, seed: int | None = None):
+        self.params = params or SystemParams()
+        self.packed = m.pack(self.params)
+        self._seed = self.params.sim.seed if seed is None else seed
+        self._aux = np.zeros(m.N_AUX)
+        self.reset()
+
+    # ----------------------------------------------------------------------------- life cycle
+    def reset(
+        self, initial: InitialState | np.ndarray | None = None, seed: int | None = None
+    ) -> Truth:
+        """Start again at ``initial`` (default ``params.sim.initial``) at ``t = 0``."""
+        if seed is not None:
+            self._seed = seed
+        seq = np.random.SeedSequence(self._seed)
+        wind_seq, sensor_seq = seq.spawn(2)
+        self.wind = WindField(self.params.wind, np.random.default_rng(wind_seq))
+        self.sensors = SensorSuite(self.params.sensors, sensor_seq)
+        if initial is None:
+            initial = self.params.sim.initial
+        self.x = (
+            state_from_initial(initial)
+            if isinstance(initial, InitialState)
+            else np.array(initial, dtype=np.float64)
+        )
+        if self.x.shape != (m.N_STATE,) or not np.all(np.isfinite(self.x)):
+            raise ValueError(
+                f"initial state must be {m.N_STATE} finite numbers {m.STATE_NAMES}, got {initial!r}"
+            )
+        self.t = 0.0
+        self.ended: str | None = None
+        self._evaluate(Commands())
+        self.truth = self._truth()
+        return self.truth
+
+    def _evaluate(self, cmd: Commands) -> None:
+        p, ta, tcl, tcd = self.packed
+        xdot = np.empty(m.N_STATE)
+        m.derivs(
+            self.x,
+            cmd.delta_ref,
+            cmd.motor_torque,
+            self.wind.vector,
+            p,
+            ta,
+            tcl,
+            tcd,
+            xdot,
+            self._aux,
+        )
+
+    def substeps(self, dt: float) -> tuple[int, float]:
+        """Number and length of the RK4 steps that make up ``dt``."""
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be a positive finite time step [s], got {dt!r}")
+        n = max(1, math.ceil(dt / self.params.sim.step - 1e-9))
+        return n, dt / n
+
+    def step(self, cmd: Commands, dt: float) -> tuple[Truth, Measurements]:
+        """Advance by ``dt`` [s] with ``cmd`` held; return the truth and the new samples."""
+        if self.ended is not None:
+            raise SimulationEnded(self.ended, self.t)
+        if not (math.isfinite(cmd.delta_ref) and math.isfinite(cmd.motor_torque)):
+            raise ValueError(f"commands must be finite, got {cmd!r}")
+        n, h = self.substeps(dt)
+        w = self.wind.advance(self.t, dt)
+        p, ta, tcl, tcd = self.packed
+        sim = self.params.sim
+        code = m.step(
+            self.x,
+            cmd.delta_ref,
+            cmd.motor_torque,
+            w,
+            p,
+            ta,
+            tcl,
+            tcd,
+            h,
+            n,
+            sim.min_tether_length,
+            sim.max_elevation,
+            self._aux,
+        )
+        if code != m.OK:
+            self.ended = m.STATUS_TEXT[code]
+            self.truth = self._truth()
+            raise SimulationEnded(self.ended, self.t + dt)
+        self.t += dt
+        self.truth = self._truth()
+        return self.truth, self._measure()
+
+    # ----------------------------------------------------------------------------- outputs
+    def _truth(self) -> Truth:
+        x, a = self.x, self._aux
+        th, ph, r = x[m.TH], x[m.PH], x[m.R]
+        ct = math.cos(th)
+        delta = self.params.actuator.k_delta * x[m.DM]
+        z_an = self.params.sensors.anemometer.height
+        wind_an = m.wind_at(z_an, self.wind.vector)
+        frac = self.params.steering_drums.tension_fraction
+        return Truth(
+            t=self.t,
+            theta=th,
+            phi=ph,
+            r=r,
+            theta_dot=x[m.THD],
+            phi_dot=x[m.PHD],
+            r_dot=x[m.RD],
+            line_released=x[m.L],
+            reel_speed=x[m.LD],
+            delta=delta,
+            delta_dot=self.params.actuator.k_delta * x[m.DMD],
+            line_force=a[m.A_FC],
+            motor_torque=a[m.A_TM],
+            taut=bool(a[m.A_TAUT]),
+            position=(r * math.cos(ph) * ct, r * math.sin(ph) * ct, r * math.sin(th)),
+            velocity=m.kite_velocity_ground(x),
+            wind_at_kite=(a[m.A_WX], a[m.A_WY], a[m.A_WZ]),
+            wind_at_anemometer=wind_an,
+            alpha=a[m.A_ALPHA],
+            c_l=a[m.A_CL],
+            c_d_eq=a[m.A_CDEQ],
+            apparent_wind=a[m.A_WA],
+            psi=a[m.A_PSI],
+            # delta > 0 is a shorter left line (paper, sec:SystemDescription).
+            steering_lengths=(x[m.L] - 0.5 * delta, x[m.L] + 0.5 * delta),
+            steering_tension=frac * a[m.A_FC],
+        )
+
+    def _measure(self) -> Measurements:
+        tr = self.truth
+        left, right = tr.steering_lengths
+        dd = 0.5 * tr.delta_dot
+        main_force = (1.0 - 2.0 * self.params.steering_drums.tension_fraction) * tr.line_force
+        return self.sensors.sample(
+            self.t,
+            tr.phi,
+            tr.theta,
+            (tr.line_released, left, right),
+            (tr.reel_speed, tr.reel_speed - dd, tr.reel_speed + dd),
+            main_force,
+            np.asarray(tr.wind_at_anemometer),
+        )
+
+    @property
+    def aux(self) -> dict[str, float]:
+        """Named internals of the last evaluation (forces, coefficients, accelerations)."""
+        return dict(zip(m.AUX_NAMES, self._aux.tolist(), strict=True))

@@ -1,0 +1,29 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "kite_gu"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="kite_gu maintainers",
+    maintainer_email="kite_gu@example.com",
+    description="Kite guidance: ROS-free physics/control core and ROS 2 nodes around it.",
+    license="Apache-2.0",
+    # setuptools >= 72 ignores tests_require; colcon reads the 'test' extra.
+    extras_require={"test": ["pytest"]},
+    entry_points={
+        "console_scripts": [
+            "open_loop = kite_gu.apps.open_loop:main",
+        ],
+    },
+)

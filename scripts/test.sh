@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# The whole test suite: set-up (idempotent), then ruff lint, ruff format check and pytest.
+# Arguments go to pytest, e.g. `scripts/test.sh -m "not slow" -k core`.
+set -euo pipefail
+
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+bash "$REPO/scripts/setup.sh"
+# shellcheck disable=SC1091
+source "$REPO/env.sh"
+
+# Keep DDS traffic on this machine, and let parallel runs not see each other.
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((RANDOM % 100 + 1))}"
+echo "[test] ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE" >&2
+
+cd "$REPO"
+failed=()
+
+echo "[test] ruff check ." >&2
+ruff check . || failed+=("ruff check")
+
+echo "[test] ruff format --check ." >&2
+ruff format --check . || failed+=("ruff format --check (fix with: ruff format .)")
+
+echo "[test] python -m pytest $*" >&2
+rc=0
+python -m pytest "$@" || rc=$?
+if [[ $rc -eq 5 ]]; then
+  echo "[test] error: pytest collected no tests (exit code 5); that counts as a failure." >&2
+  failed+=("pytest (no tests collected)")
+elif [[ $rc -ne 0 ]]; then
+  failed+=("pytest (exit code $rc)")
+fi
+
+if [[ ${#failed[@]} -gt 0 ]]; then
+  printf '[test] FAILED: %s\n' "${failed[@]}" >&2
+  exit 1
+fi
+echo "[test] all checks passed" >&2
