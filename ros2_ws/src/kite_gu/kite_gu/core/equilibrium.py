@@ -179,19 +179,21 @@ def steering_for_elevation(
         thdd, phdd, _ = pb.accel(theta, phi_w + s * z[1], s * z[0])
         return [thdd, phdd * math.cos(theta)]
 
-    best = None
     # Reeling in moves the equilibrium upwind of the border: try guesses from downwind of it
-    # to well past it, keep the converged solution with the smallest steering.
+    # to well past it. Several solutions can exist; prefer one whose angle of attack lies
+    # inside the aerodynamic table, then the one nearest the border (phi - phi_W = pi/2).
+    a_lo, a_hi = params.wing.aero_alpha[0], params.wing.aero_alpha[-1]
+    best, best_key = None, None
     for dphi0 in np.linspace(0.3 * math.pi, 0.85 * math.pi, 12):
         for d0 in (-0.3, -0.8):
             sol = root(resid, [d0, dphi0], method="hybr", tol=1e-12)
             ok = sol.success and abs(sol.x[0]) < params.wing.span and 0 < sol.x[1] < math.pi
-            if (
-                ok
-                and np.max(np.abs(resid(sol.x))) < 1e-8
-                and (best is None or abs(sol.x[0]) < abs(best.x[0]) - 1e-9)
-            ):
-                best = sol
+            if not ok or np.max(np.abs(resid(sol.x))) > 1e-8:
+                continue
+            alpha = pb.accel(theta, phi_w + s * sol.x[1], s * sol.x[0])[2][m.A_ALPHA]
+            key = (not a_lo <= alpha <= a_hi, abs(sol.x[1] - 0.5 * math.pi))
+            if best_key is None or key < best_key:
+                best, best_key = sol, key
     if best is None:
         raise NoEquilibrium(
             f"no steering holds theta={theta} rad at r={r} m, r_dot={r_dot} m/s, W={pb.speed} m/s"
