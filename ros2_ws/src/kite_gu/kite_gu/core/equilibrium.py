@@ -199,3 +199,42 @@ def steering_for_elevation(
             f"no steering holds theta={theta} rad at r={r} m, r_dot={r_dot} m/s, W={pb.speed} m/s"
         )
     return pb.result(theta, phi_w + s * best.x[1], s * best.x[0])
+
+
+def max_reel_in_speed(
+    params: SystemParams,
+    theta: float,
+    r: float,
+    wind_speed: float | None = None,
+    upper: float = 8.0,
+    tol: float = 0.01,
+) -> float:
+    """Largest reel-in speed [m/s] (positive number) at which a static border position at
+    elevation ``theta`` still exists at line length ``r``, by bisection to ``tol``.
+
+    Reeling in adds an outward apparent wind that pushes the wing upwind past the border; past
+    this speed the angle of attack collapses before the forces balance (docs/model.md).
+    Returns 0.0 if no equilibrium exists at any reel-in speed up to ``upper``.
+    """
+
+    def exists(speed: float) -> bool:
+        try:
+            steering_for_elevation(params, theta, r, -speed, wind_speed)
+            return True
+        except NoEquilibrium:
+            return False
+
+    # Existence is not monotone near zero (in light wind reeling in can create the
+    # equilibrium), so scan coarsely for the largest speed that has one, then bisect its edge.
+    grid = np.arange(0.0, upper + 1e-9, 0.25)
+    found = [v for v in grid if exists(float(v))]
+    if not found:
+        return 0.0
+    lo = float(found[-1])
+    hi = min(lo + 0.25, upper)
+    if lo >= upper:
+        return upper
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if exists(mid) else (lo, mid)
+    return lo

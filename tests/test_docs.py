@@ -1,0 +1,13 @@
+"""Generated documentation stays in step with the code."""
+
+import runpy
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_parameter_reference_is_up_to_date():
+    render = runpy.run_path(str(ROOT / "scripts" / "param_table.py"))["render"]
+    assert (ROOT / "docs" / "parameters.md").read_text() == render(), (
+        "docs/parameters.md is stale: run `python scripts/param_table.py > docs/parameters.md`"
+    )
