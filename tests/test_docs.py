@@ -11,3 +11,11 @@ def test_parameter_reference_is_up_to_date():
     assert (ROOT / "docs" / "parameters.md").read_text() == render(), (
         "docs/parameters.md is stale: run `python scripts/param_table.py > docs/parameters.md`"
     )
+
+
+def test_packaged_default_parameter_file_loads_to_the_defaults():
+    from kite_gu.core.params import SystemParams, load_params
+
+    assert load_params(ROOT / "ros2_ws" / "src" / "kite_gu" / "config" / "system.yaml") == (
+        SystemParams()
+    )
