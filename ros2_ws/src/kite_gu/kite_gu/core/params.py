@@ -57,6 +57,17 @@ def param(
     return field(default=default, metadata=meta)
 
 
+def choice(default: str, choices: tuple[str, ...], doc: str, source: str = "") -> Any:
+    """Declare a text field that must be one of ``choices``."""
+    meta = {
+        "unit": "",
+        "doc": f"{doc} (one of {', '.join(choices)})",
+        "choices": choices,
+        "source": source,
+    }
+    return field(default=default, metadata=meta)
+
+
 def sub(cls: type) -> Any:
     """Declare a nested record field defaulting to ``cls()``."""
     return field(default_factory=cls, metadata={"record": cls})
@@ -522,6 +533,12 @@ def validate(record: Any, path: str = "") -> None:
             ):
                 raise ConfigError(f"{p}: expected a list of {f.metadata['items'].__name__}")
             continue
+        if "choices" in f.metadata:
+            if value not in f.metadata["choices"]:
+                raise ConfigError(
+                    f"{p}: {value!r} is not allowed (one of {', '.join(f.metadata['choices'])})"
+                )
+            continue
         ftype = _field_type(f)
         if ftype.startswith("tuple"):
             if not isinstance(value, tuple) or not value:
@@ -671,7 +688,9 @@ def describe(record_cls: type = SystemParams, prefix: str = "") -> list[tuple[st
             rows.append((name, "[]", "", "", f.metadata["doc"], ""))
             rows += describe(f.metadata["items"], name + "[i].")
             continue
-        if isinstance(value, tuple):
+        if isinstance(value, str):
+            shown = value
+        elif isinstance(value, tuple):
             shown = "[" + ", ".join(f"{v:.4g}" for v in value) + "]"
         else:
             shown = f"{value:.6g}" if isinstance(value, float) else str(value)
