@@ -103,8 +103,9 @@ N_WIND = 9
     A_FAD,
     A_MI,
     A_MG,
-) = range(23)
-N_AUX = 23
+    A_DONE,
+) = range(24)
+N_AUX = 24
 AUX_NAMES = (
     "line_force",
     "taut",
@@ -129,6 +130,7 @@ AUX_NAMES = (
     "f_aero_d",
     "inertia_mass",
     "gravity_mass",
+    "substeps_done",
 )
 
 # Status codes of a step.
@@ -371,7 +373,7 @@ def step(x, delta_ref, torque_cmd, w, p, ta, tcl, tcd, h, n_sub, min_r, max_thet
     k4 = np.empty(N_STATE)
     xt = np.empty(N_STATE)
     last = x.copy()
-    for _ in range(n_sub):
+    for k in range(n_sub):
         last[:] = x
         _rk4(x, delta_ref, torque_cmd, w, p, ta, tcl, tcd, h, k1, k2, k3, k4, xt, aux)
         _project(x, p)
@@ -379,8 +381,10 @@ def step(x, delta_ref, torque_cmd, w, p, ta, tcl, tcd, h, n_sub, min_r, max_thet
         if code != OK:
             x[:] = last
             derivs(x, delta_ref, torque_cmd, w, p, ta, tcl, tcd, k1, aux)
+            aux[A_DONE] = k
             return code
     derivs(x, delta_ref, torque_cmd, w, p, ta, tcl, tcd, k1, aux)
+    aux[A_DONE] = n_sub
     return OK
 
 

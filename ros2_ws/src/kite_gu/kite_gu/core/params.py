@@ -498,8 +498,15 @@ def _check_number(path: str, value: Any, meta: Mapping[str, Any], want_int: bool
     unit = meta.get("unit", "")
     kind = "an integer" if want_int else "a number"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
+        hint = ""
+        if isinstance(value, str):
+            try:
+                float(value)
+                hint = " (YAML reads numbers like 1e3 as text: write 1.0e3)"
+            except ValueError:
+                pass
         raise ConfigError(
-            f"{path}: expected {kind} [{unit}], got {value!r} ({type(value).__name__})"
+            f"{path}: expected {kind} [{unit}], got {value!r} ({type(value).__name__}){hint}"
         )
     if want_int and not isinstance(value, int):
         raise ConfigError(f"{path}: expected an integer, got {value!r}")
@@ -660,18 +667,21 @@ def to_mapping(record: Any) -> dict[str, Any]:
     return out
 
 
-def replace_path(record: T, dotted: str, value: Any) -> T:
+def replace_path(record: T, dotted: str, value: Any, _prefix: str = "") -> T:
     """Copy of ``record`` with the field at ``dotted`` (e.g. ``"wind.speed"``) set to
-    ``value``, validated."""
+    ``value``, validated; errors name the whole dotted path."""
     head, _, rest = dotted.partition(".")
     if head not in {f.name for f in fields(record)}:
-        raise ConfigError(f"{dotted}: unknown parameter")
+        raise ConfigError(f"{_prefix}{dotted}: unknown parameter")
     if rest:
+        inner = replace_path(getattr(record, head), rest, value, f"{_prefix}{head}.")
+        return dataclasses.replace(record, **{head: inner})
+    try:
         return dataclasses.replace(
-            record, **{head: replace_path(getattr(record, head), rest, value)}
+            record, **{head: tuple(value) if isinstance(value, list) else value}
         )
-    new = dataclasses.replace(record, **{head: tuple(value) if isinstance(value, list) else value})
-    return new
+    except ConfigError as exc:
+        raise ConfigError(f"{_prefix}{exc}") from None
 
 
 def describe(record_cls: type = SystemParams, prefix: str = "") -> list[tuple[str, ...]]:

@@ -72,7 +72,9 @@ class _Clock:
 
     def __init__(self, rate_hz: float):
         self.period = 1.0 / rate_hz
-        self.next = 0.0
+        # The first sample falls one period after the start (the simulator's first step ends
+        # at t = dt), so every interval is one period.
+        self.next = self.period
 
     def due(self, t: float) -> bool:
         if t + _EPS_T < self.next:

@@ -171,9 +171,11 @@ class Simulator:
             self._aux,
         )
         if code != m.OK:
+            # The state is the last valid one, at the end of the last completed substep.
+            self.t += self._aux[m.A_DONE] * h
             self.ended = m.STATUS_TEXT[code]
             self.truth = self._truth()
-            raise SimulationEnded(self.ended, self.t + dt)
+            raise SimulationEnded(self.ended, self.t + h)
         self.t += dt
         self.truth = self._truth()
         return self.truth, self._measure()
