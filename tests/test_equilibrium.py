@@ -104,3 +104,11 @@ def test_open_loop_main_refuses_a_bad_parameter_file(tmp_path, capsys):
     assert open_loop.main(["--params", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "wing.area" in err and "-3" in err
+
+
+@pytest.mark.parametrize("theta", [0.0, -0.2, 1.6, 3.0])
+def test_an_elevation_outside_the_quarter_sphere_is_refused(params, theta, capsys):
+    with pytest.raises(ValueError, match="theta must be an elevation"):
+        steering_for_elevation(params, theta, 100.0)
+    assert open_loop.main(["--theta", str(theta)]) == 2
+    assert f"got {theta}" in capsys.readouterr().err

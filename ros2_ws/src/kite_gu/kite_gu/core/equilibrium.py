@@ -171,6 +171,10 @@ def steering_for_elevation(
     side: str = "left",
 ) -> Equilibrium:
     """Steering ``delta`` and azimuth that hold the wing static at elevation ``theta`` [rad]."""
+    if not 0.0 < theta < 0.5 * math.pi:
+        raise ValueError(f"theta must be an elevation in (0, pi/2) rad, got {theta!r}")
+    if not r > 0.0:
+        raise ValueError(f"r must be a line length > 0 m, got {r!r}")
     s = _side(side)
     pb = _Problem(params, r, r_dot, wind_speed)
     phi_w = params.wind.direction
