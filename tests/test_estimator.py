@@ -372,29 +372,28 @@ def test_traction_ignores_data_outside_traction_phase() -> None:
 # ------------------------------------------------------------------------------------------
 
 
-def test_shear_extrapolation_hand_computed() -> None:
-    """W = 6 (120 sin(0.5) / 5)^0.14 = 6 * 11.5063^0.14 = 6 * 1.40777 = 8.4466 m/s."""
-    est = Estimator(EstimatorParams(shear_exponent=0.14, anemometer_height=5.0))
+def _feed_anemometer(est: Estimator, theta: float, r: float, speed: float):
+    """One second of 10 Hz samples of a static wing at ``theta``, ``r`` and a steady wind."""
     e = None
     for k in range(1, 11):
         t = 0.1 * k
         m = Measurements(
-            line_angles=LineAngleSample(t, 0.0, 0.5),
-            drums=drums(t, 120.0, 0.0),
-            anemometer=AnemometerSample(t, 6.0, 0.0),
+            line_angles=LineAngleSample(t, 0.0, theta),
+            drums=drums(t, r, 0.0),
+            anemometer=AnemometerSample(t, speed, 0.0),
         )
         e = est.update(t, m)
+    return e
+
+
+def test_shear_extrapolation_hand_computed() -> None:
+    """W = 6 (120 sin(0.5) / 5)^0.14 = 6 * 11.5063^0.14 = 6 * 1.40777 = 8.4466 m/s."""
+    est = Estimator(EstimatorParams(shear_exponent=0.14, anemometer_height=5.0))
+    e = _feed_anemometer(est, 0.5, 120.0, 6.0)
     assert e.wind_speed_anemometer == pytest.approx(8.4466, abs=2e-3)
     # below min_height the wind at min_height is used: 6 (0.5 / 5)^0.14 = 4.3484 m/s
     est2 = Estimator(EstimatorParams(shear_exponent=0.14, min_height=0.5))
-    for k in range(1, 11):
-        t = 0.1 * k
-        m = Measurements(
-            line_angles=LineAngleSample(t, 0.0, 0.0),
-            drums=drums(t, 50.0, 0.0),
-            anemometer=AnemometerSample(t, 6.0, 0.0),
-        )
-        e = est2.update(t, m)
+    e = _feed_anemometer(est2, 0.0, 50.0, 6.0)
     assert e.wind_speed_anemometer == pytest.approx(4.3484, abs=2e-3)
 
 

@@ -33,6 +33,7 @@ class OpenLoopResult:
     equilibrium: Equilibrium
     duration: float
     ended: str | None
+    departed: bool
     max_deviation: float
     growth_rate: float | None
     times: np.ndarray
@@ -63,6 +64,7 @@ def fly(
     tr = sim.truth
     times, devs = [0.0], [abs(perturbation)]
     ended = None
+    departed = False
     n = int(round(duration / dt))
     try:
         for _ in range(n):
@@ -72,14 +74,17 @@ def fly(
             times.append(tr.t)
             devs.append(dev)
             if dev > departure:
+                departed = True
                 break
     except SimulationEnded as exc:
         ended = exc.reason
+        departed = True
     t_arr, d_arr = np.array(times), np.array(devs)
     return OpenLoopResult(
         eq,
         float(t_arr[-1]),
         ended,
+        departed,
         float(d_arr.max()),
         growth_rate(t_arr, d_arr, perturbation, departure),
         t_arr,
@@ -121,9 +126,9 @@ def summary(res: OpenLoopResult) -> str:
             f"    measured growth rate {res.growth_rate:+.3f} 1/s (predicted {unstable:+.3f} 1/s)"
         )
     verdict = (
-        "the wing stayed at the border"
-        if res.max_deviation < 10 * 1e-3 + 0.01
-        else "the wing left the border: constant steering does not hold it here"
+        "the wing left the border: constant steering does not hold it here"
+        if res.departed
+        else "the wing stayed at the border"
     )
     lines.append(f"    result: {verdict}")
     return "\n".join(lines)

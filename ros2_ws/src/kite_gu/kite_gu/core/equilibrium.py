@@ -40,18 +40,13 @@ class Equilibrium:
     e_eq: float
     apparent_wind: float
     eigenvalues: tuple[complex, ...]
+    motor_torque: float
+    """main motor torque [N m] that holds the reel speed constant (no drum acceleration)"""
 
     @property
     def stable(self) -> bool:
         """All eigenvalues of the linearized angular dynamics in the open left half plane."""
         return all(ev.real < 0.0 for ev in self.eigenvalues)
-
-    @property
-    def motor_torque(self) -> float:
-        """Main motor torque [N m] that holds the reel speed constant (no drum acceleration)."""
-        return self._drum_radius * self.line_force
-
-    _drum_radius: float = 0.16
 
 
 class _Problem:
@@ -119,7 +114,7 @@ class _Problem:
             e_eq=float(aux[m.A_CL] / aux[m.A_CDEQ]),
             apparent_wind=float(aux[m.A_WA]),
             eigenvalues=tuple(complex(e) for e in eig),
-            _drum_radius=self.params.main_drum.radius,
+            motor_torque=float(force) * self.params.main_drum.radius,
         )
 
 
