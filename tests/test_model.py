@@ -113,6 +113,82 @@ def test_hanging_spherical_pendulum_conserves_energy_and_lz_for_60_s() -> None:
     assert theta_max - theta_min > 0.2  # it really swung
 
 
+def test_swinging_kite_on_a_locked_line_conserves_energy_in_simulator_for_60_s() -> None:
+    """A swinging (theta_dot and phi_dot != 0) kite on a locked line without air, through the
+    Simulator for 60 s at the default step (2 ms RK4 substeps of 10 ms control steps).
+
+    Above the GU a spherical pendulum cannot swing: theta_ddot = -(g/r) cos(theta) -
+    sin(theta) cos(theta) phi_dot^2 < 0 for every state with theta in (0, pi/2) (eqn:EqnMot,
+    no aerodynamic force), so the kite rises, stops, falls and reaches the ground, and the line
+    stays taut only while v^2 > g r sin(theta). Its time aloft scales as sqrt(r/g): at 9.81
+    m/s^2 and 1000 m (the longest validated line) no start of a search over 3000 stayed up on a
+    taut line for more than 16 s. g = 0.5 m/s^2 (within the validated range) stretches time by
+    sqrt(9.81/0.5) = 4.4 (the equations are invariant under g -> g/k^2, t -> k t): this is a
+    13.5 s flight at normal gravity. From theta 0.3 the kite rises to about 1.12 rad and is
+    back at about 0.53 rad after 60 s, the line taut throughout.
+
+    Air density must be > 0: 1e-9 kg/m^3 and no wind leave an aerodynamic force of ~1e-7 N,
+    whose work (-4.5e-3 J, 4e-7 of the energy) is integrated from the reported force (aux
+    f_aero_*) along the velocity and accounted for. The drum (J = 1e12 kg m^2, J/r_d^2 ~ 4e13
+    kg) locks the line to ~3e-10 m; with J = 1e9 the line creeps by 3e-7 m, and because the
+    line-mass shares of eqn:APP_L_Fg follow r, that shows as a 2.5e-10 energy error. Measured:
+    |E - E0 - W_aero| / E0 <= 5e-13 over the run (RK4 truncation with omega h ~ 1e-4 is far
+    below round-off). The tolerance 1e-10 leaves a factor 200, is 4000 times below the
+    unaccounted aerodynamic work and catches any wrong term of the equations of motion (those
+    give relative drifts of order 1).
+
+    E = 1/2 m_i |v|^2 + m_g g z + 1/2 (J / r_d^2) l_dot^2: wing plus 1/3 (inertia) and 1/2
+    (gravity) of the line mass (docs/model.md), and the drum.
+    """
+    p = make_params(
+        **{
+            **NO_AIR_FIXED_LINE,
+            "main_drum.inertia": 1e12,
+            "environment.gravity": 0.5,
+        }
+    )
+    g = p.environment.gravity
+    m_drum = p.main_drum.inertia / p.main_drum.radius**2
+    sim = Simulator(p)
+    tr = sim.reset(InitialState(theta=0.3, phi=0.3, r=1000.0, theta_dot=0.04, phi_dot=0.015))
+    a = sim.aux
+    m_i, m_g = a["inertia_mass"], a["gravity_mass"]
+    m_line = 3 * 970.0 * math.pi * 0.003**2 / 4 * 1000.0
+    assert m_i == pytest.approx(2.45 + m_line / 3, rel=1e-12)
+    assert m_g == pytest.approx(2.45 + m_line / 2, rel=1e-12)
+
+    def energy(tr) -> float:
+        v2 = sum(c * c for c in tr.velocity)
+        return 0.5 * m_i * v2 + m_g * g * tr.position[2] + 0.5 * m_drum * tr.reel_speed**2
+
+    def aero_power(tr, a) -> float:
+        v_local = (tr.r * tr.theta_dot, tr.r * math.cos(tr.theta) * tr.phi_dot, -tr.r_dot)
+        f_local = (a["f_aero_n"], a["f_aero_e"], a["f_aero_d"])
+        return sum(f * v for f, v in zip(f_local, v_local, strict=True))
+
+    dt = 0.01
+    assert sim.substeps(dt) == (5, p.sim.step)
+    e0, power, work = energy(tr), aero_power(tr, a), 0.0
+    thetas, worst = [tr.theta], 0.0
+    for _ in range(6000):
+        tr, _ = sim.step(Commands(), dt)
+        a = sim.aux
+        assert tr.taut and tr.line_force > 0.0
+        new_power = aero_power(tr, a)
+        work += 0.5 * dt * (power + new_power)  # trapezoid
+        power = new_power
+        worst = max(worst, abs(energy(tr) - e0 - work) / e0)
+        thetas.append(tr.theta)
+    assert tr.t == pytest.approx(60.0)
+    assert worst < 1e-10, worst
+    assert tr.r == pytest.approx(1000.0, abs=1e-8)
+    # It really swung: up from 0.3 rad, over the top and most of the way down again.
+    assert max(thetas) - min(thetas) > 0.2
+    assert max(thetas) > thetas[0] + 0.5 and thetas[-1] < max(thetas) - 0.5
+    # The air was there, and accounting for it mattered at this tolerance.
+    assert work < 0.0 and abs(work) / e0 > 100 * 1e-10
+
+
 def _run(sim: Simulator, cmd: Commands, steps: int, dt: float = 0.01):
     out = []
     for _ in range(steps):
@@ -246,6 +322,152 @@ def test_actuator_large_step_is_rate_and_position_limited() -> None:
         assert tr.delta_dot >= -p.actuator.delta_rate_max
         assert tr.delta >= -p.actuator.delta_max
     assert tr.delta == pytest.approx(-p.actuator.delta_max, abs=1e-6)
+
+
+def _steering_params(**changes: Any) -> SystemParams:
+    """Crosswind flight at 8 m/s wind on a held line (heavy drum: l_dot ~ 1e-8 m/s), each
+    steering line carrying 10 % of the line force (~200 N at ~2 kN) and a 20 W steering
+    motor: a power-limited line speed P_max / (0.1 F) of ~0.1 m/s."""
+    return make_params(
+        **{
+            "wind.speed": 8.0,
+            "main_drum.inertia": 1e9,
+            "steering_drums.tension_fraction": 0.1,
+            "steering_drums.power_max": 20.0,
+            **changes,
+        }
+    )
+
+
+def _steering_limit(tr, p: SystemParams) -> float:
+    """Steering rate the motors allow, by hand: each line runs at l_dot -+ delta_dot / 2 and
+    at most at v_p = P_max / (tension_fraction F), so |delta_dot| <= 2 (v_p - |l_dot|)."""
+    s = p.steering_drums
+    v_p = s.power_max / (s.tension_fraction * tr.line_force)
+    return min(p.actuator.delta_rate_max, max(0.0, 2.0 * (v_p - abs(tr.reel_speed))))
+
+
+def _check_steering_outputs(tr, a, p: SystemParams) -> None:
+    """Torques and powers of both motors: within the limits, power = torque * pull-in speed,
+    and the torque is the line's load tension_fraction F r_s unless a limit cut it."""
+    s = p.steering_drums
+    rs = s.radius
+    speeds = (tr.reel_speed - 0.5 * tr.delta_dot, tr.reel_speed + 0.5 * tr.delta_dot)
+    load = s.tension_fraction * tr.line_force * rs
+    assert tr.steering_tension == pytest.approx(s.tension_fraction * tr.line_force, rel=1e-15)
+    names = ("left", "right")
+    for torque, power, v, side in zip(
+        tr.steering_torques, tr.steering_powers, speeds, names, strict=True
+    ):
+        omega = -v / rs  # drum speed in the pull-in direction of the torque
+        assert power == pytest.approx(torque * omega, rel=1e-12, abs=1e-12)
+        assert a[f"steering_torque_{side}"] == torque
+        assert a[f"steering_power_{side}"] == power
+        assert 0.0 <= torque <= s.torque_max
+        assert abs(power) <= s.power_max * (1 + 1e-12)
+        if load <= s.torque_max and abs(load * omega) <= s.power_max:
+            assert torque == pytest.approx(load, rel=1e-12)
+
+
+def test_steering_motors_without_line_share_change_nothing() -> None:
+    """tension_fraction = 0 (default): no load on the steering motors and the actuator's own
+    rate limit (the actuator tests above pin down the unchanged response)."""
+    p = make_params(**{"wind.speed": 8.0})
+    sim = Simulator(p)
+    sim.reset(InitialState(theta=0.5, r=50.0))
+    for _ in range(50):
+        tr, _ = sim.step(Commands(5.0, 0.0), 0.002)
+        assert tr.steering_torques == (0.0, 0.0)
+        assert tr.steering_powers == (0.0, 0.0)
+        assert sim.aux["steering_rate_limit"] == p.actuator.delta_rate_max
+    assert tr.delta_dot == pytest.approx(p.actuator.delta_rate_max)
+
+
+def test_steering_step_is_rate_limited_to_the_steering_motor_power() -> None:
+    """A 0.8 m steering step that the actuator alone would take at its 3 m/s rate limit moves
+    at the power-limited rate 2 P_max / (tension_fraction F) ~ 0.2 m/s (the main line is held,
+    l_dot ~ 1e-8 m/s): the line that is pulled in takes +P_max, the other one gives -P_max.
+    The rate limit follows F and is applied at the end of each 2 ms substep from the last
+    RK4 stage, hence the 2e-3 tolerance (F falls by 30 % in the first 0.2 s)."""
+    p = _steering_params()
+    sim = Simulator(p)
+    tr = sim.reset(InitialState(theta=0.5, r=100.0, phi_dot=0.27))
+    pmax = p.steering_drums.power_max
+    limits, rates = [], []
+    for _ in range(100):  # 0.5 s: delta rises to ~0.7 m, short of the 0.8 m step
+        tr, _ = sim.step(Commands(0.8, 0.0), 0.005)
+        a = sim.aux
+        limit = _steering_limit(tr, p)
+        assert a["steering_rate_limit"] == pytest.approx(limit, rel=1e-12)
+        assert 0.0 < tr.delta_dot <= limit * (1 + 2e-3)
+        _check_steering_outputs(tr, a, p)
+        limits.append(limit)
+        rates.append(tr.delta_dot)
+    assert max(limits) < 0.25  # far below the actuator's 3 m/s
+    # After the first 10 ms the step runs at the limit.
+    np.testing.assert_allclose(rates[2:], limits[2:], rtol=2e-3)
+    assert tr.delta < 0.8
+    # The left line (shortened, delta > 0) is pulled in at the power limit, the right one
+    # paid out against the motor.
+    left, right = tr.steering_powers
+    assert left == pytest.approx(pmax, rel=2e-3)
+    assert right == pytest.approx(-pmax, rel=2e-3)
+    # Without the power limit the same step runs at the actuator's rate limit.
+    sim = Simulator(_steering_params(**{"steering_drums.power_max": 5000.0}))
+    sim.reset(InitialState(theta=0.5, r=100.0, phi_dot=0.27))
+    rates = [sim.step(Commands(0.8, 0.0), 0.005)[0].delta_dot for _ in range(20)]
+    assert max(rates) == pytest.approx(p.actuator.delta_rate_max)
+
+
+def test_steering_rate_limit_relative_to_the_main_line_goes_to_zero_not_below() -> None:
+    """A free drum in 10 m/s wind pays the main line out at up to ~8 m/s; with a 50 W motor on
+    ~30 N of steering line tension the lines can run at most at v_p ~ 1.5 m/s, so the steering
+    rate limit 2 (v_p - |l_dot|) shrinks as the line speeds up, is zero while |l_dot| >= v_p
+    (delta stays put, both motors at -P_max: they brake the line they cannot hold) and comes
+    back when the force drops."""
+    p = make_params(
+        **{
+            "wind.speed": 10.0,
+            "steering_drums.tension_fraction": 0.1,
+            "steering_drums.power_max": 50.0,
+        }
+    )
+    sim = Simulator(p)
+    sim.reset(InitialState(theta=0.6, r=50.0))
+    frozen = []
+    tr = sim.truth
+    for _ in range(60):
+        before = tr.delta
+        tr, _ = sim.step(Commands(0.8, 0.0), 0.005)
+        a = sim.aux
+        limit = _steering_limit(tr, p)
+        assert a["steering_rate_limit"] == pytest.approx(limit, rel=1e-12, abs=1e-15)
+        assert a["steering_rate_limit"] >= 0.0
+        assert tr.delta_dot <= limit * (1 + 1e-2) + 1e-12
+        _check_steering_outputs(tr, a, p)
+        if limit == 0.0:
+            frozen.append(tr.delta - before)
+            assert tr.delta_dot == 0.0
+            assert tr.steering_powers == pytest.approx((-50.0, -50.0), rel=1e-12)
+    assert len(frozen) > 20
+    assert max(abs(d) for d in frozen[1:]) == 0.0  # delta held while the limit is zero
+    assert tr.delta_dot == pytest.approx(p.actuator.delta_rate_max)  # back at the end
+
+
+def test_steering_load_beyond_the_motor_torque_limit_freezes_the_steering() -> None:
+    """A load torque tension_fraction F r_s ~ 20 N m above a 5 N m torque limit cannot be held
+    at any speed: the steering rate limit is zero, the motors give 5 N m."""
+    p = _steering_params(**{"steering_drums.torque_max": 5.0, "steering_drums.power_max": 5000.0})
+    sim = Simulator(p)
+    tr = sim.reset(InitialState(theta=0.5, r=100.0, phi_dot=0.27))
+    for _ in range(50):
+        tr, _ = sim.step(Commands(0.8, 0.0), 0.005)
+        assert 0.1 * tr.line_force * 0.1 > 5.0
+        assert sim.aux["steering_rate_limit"] == 0.0
+        assert tr.delta == 0.0 and tr.delta_dot == 0.0
+        assert tr.steering_torques == (5.0, 5.0)
+        _check_steering_outputs(tr, sim.aux, p)
+    assert m.steering_rate_limit(0.0, 0.0, m.pack(p)[0]) == p.actuator.delta_rate_max
 
 
 def _gamma(tr) -> float:

@@ -305,3 +305,60 @@ def test_anemometer_bias() -> None:
         assert s.speed == pytest.approx(6.5)
         assert s.direction == pytest.approx(0.1)
         assert s.velocity() == pytest.approx((6.5 * math.cos(0.1), 6.5 * math.sin(0.1), 0.0))
+
+
+def test_block_drawn_noise_equals_per_sample_draws_from_each_sensors_own_stream(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The sensors draw their noise in blocks; the samples must be those of one draw per
+    sample from each sensor's own stream (the seed's four spawned streams, in the order line
+    angle, encoders, load cell, anemometer), whatever the block size, across block refills."""
+    from kite_gu.core import sensors
+
+    params = SensorParams()
+    la, enc, lc, an = params.line_angle, params.encoders, params.load_cell, params.anemometer
+    wind = (3.0, 4.0, 0.0)
+    n = 700  # more than one block of the encoders (4096 // 6 = 682 samples)
+
+    def run(block: int) -> list:
+        monkeypatch.setattr(sensors, "_BLOCK", block)
+        suite = SensorSuite(params, np.random.SeedSequence(99))
+        return [
+            suite.sample(k * 0.01, 0.2, 0.7, (50.0, 49.0, 51.0), (1.0, 0.5, 1.5), 100.0, wind)
+            for k in range(1, n + 1)
+        ]
+
+    default = run(4096)
+    assert run(1) == default
+    assert run(5) == default  # blocks that do not divide into whole samples
+
+    rng = [np.random.default_rng(s) for s in np.random.SeedSequence(99).spawn(4)]
+    for k, me in enumerate(default, start=1):
+        z = rng[0].standard_normal(2)
+        assert me.line_angles.phi == 0.2 + la.bias_phi + la.noise_std * z[0]
+        assert me.line_angles.theta == 0.7 + la.bias_theta + la.noise_std * z[1]
+        z = rng[1].standard_normal(6)
+        assert me.drums.lengths == (
+            50.0 + enc.length_noise_std * z[0],
+            49.0 + enc.length_noise_std * z[1],
+            51.0 + enc.length_noise_std * z[2],
+        )
+        assert me.drums.speeds == (
+            1.0 + enc.speed_noise_std * z[3],
+            0.5 + enc.speed_noise_std * z[4],
+            1.5 + enc.speed_noise_std * z[5],
+        )
+        assert me.load_cell.force == 100.0 + lc.noise_std * rng[2].standard_normal()
+        if k % 10 == 0:  # 10 Hz
+            z = rng[3].standard_normal(2)
+            assert me.anemometer.speed == 5.0 + an.speed_noise_std * z[0]
+            expected = math.atan2(4.0, 3.0) + an.direction_noise_std * z[1]
+            assert me.anemometer.direction == expected
+        else:
+            assert me.anemometer is None
+    # One sensor's settings do not change another's noise.
+    other = SensorSuite(
+        replace_path(params, "encoders.rate_hz", 37.0), np.random.SeedSequence(99)
+    ).sample(0.01, 0.2, 0.7, (50.0,) * 3, (0.0,) * 3, 100.0, wind)
+    assert other.line_angles == default[0].line_angles
+    assert other.load_cell == default[0].load_cell

@@ -14,7 +14,9 @@ The equations are the paper's ``eqn:EqnMot`` with the force ``F = F_g + F_a + F_
   the released line again (a plastic impact that conserves momentum).
 
 The steering actuator is the closed loop ``eqn:Actuation_dyn`` with position and rate limits;
-the main motor has torque and power limits.
+the main motor has torque and power limits. Each steering motor holds its line's share of the
+line force within its own torque and power limits; the line speeds these allow bound the
+steering rate (docs/model.md, Steering motors).
 
 Everything here is scalar ``math`` code compiled by numba: one kernel serves a single run
 (:func:`step`) and a batch of scenarios (:func:`step_batch`, parallel over scenarios).
@@ -71,8 +73,12 @@ STATE_NAMES = (
     P_PMAX,
     P_FRIC,
     P_CD0,
-) = range(23)
-N_PARAM = 23
+    P_SRD,
+    P_STMAX,
+    P_SPMAX,
+    P_SFRAC,
+) = range(27)
+N_PARAM = 27
 
 # Wind vector layout: the wind at the kite is evaluated from these in the kernel.
 (W_SPEED, W_ZREF, W_SHEAR, W_DIR, W_VEER, W_TU, W_TV, W_TW, W_ZMIN) = range(9)
@@ -104,8 +110,13 @@ N_WIND = 9
     A_MI,
     A_MG,
     A_DONE,
-) = range(24)
-N_AUX = 24
+    A_STL,
+    A_STR,
+    A_SPL,
+    A_SPR,
+    A_SRATE,
+) = range(29)
+N_AUX = 29
 AUX_NAMES = (
     "line_force",
     "taut",
@@ -131,6 +142,11 @@ AUX_NAMES = (
     "inertia_mass",
     "gravity_mass",
     "substeps_done",
+    "steering_torque_left",
+    "steering_torque_right",
+    "steering_power_left",
+    "steering_power_right",
+    "steering_rate_limit",
 )
 
 # Status codes of a step.
@@ -147,12 +163,13 @@ _SMALL = 1e-9
 
 def pack(params: SystemParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Parameter vector and aerodynamic table ``(p, alpha, c_l, c_d)`` for the kernels."""
-    w, t, e, a, d = (
+    w, t, e, a, d, s = (
         params.wing,
         params.tether,
         params.environment,
         params.actuator,
         params.main_drum,
+        params.steering_drums,
     )
     p = np.zeros(N_PARAM)
     p[P_RHO], p[P_G] = e.air_density, e.gravity
@@ -169,6 +186,12 @@ def pack(params: SystemParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
         d.friction,
     )
     p[P_CD0] = w.parasitic_drag
+    p[P_SRD], p[P_STMAX], p[P_SPMAX], p[P_SFRAC] = (
+        s.radius,
+        s.torque_max,
+        s.power_max,
+        s.tension_fraction,
+    )
     return (
         p,
         np.array(w.aero_alpha, dtype=np.float64),
@@ -191,13 +214,40 @@ def wind_at(z, w):
 
 
 @njit(cache=True)
+def _limit(torque, omega, torque_max, power_max):
+    """``torque`` clipped to ``|torque| <= torque_max`` and ``|torque omega| <= power_max``."""
+    t = min(max(torque, -torque_max), torque_max)
+    omega = abs(omega)
+    if omega * abs(t) > power_max:
+        t = math.copysign(power_max / omega, t)
+    return t
+
+
+@njit(cache=True)
 def limit_torque(torque_cmd, l_dot, p):
     """Main motor torque after the torque and power limits [N m]."""
-    t = min(max(torque_cmd, -p[P_TMAX]), p[P_TMAX])
-    omega = abs(l_dot) / p[P_RD]
-    if omega * abs(t) > p[P_PMAX]:
-        t = math.copysign(p[P_PMAX] / omega, t)
-    return t
+    return _limit(torque_cmd, l_dot / p[P_RD], p[P_TMAX], p[P_PMAX])
+
+
+@njit(cache=True)
+def steering_rate_limit(line_force, l_dot, p):
+    """Largest ``|d delta_m / dt|`` the actuator and both steering motors allow [m/s].
+
+    Each steering line carries ``tension_fraction F_c`` and runs at ``l_dot -+ delta_dot / 2``
+    (left, right), so a motor at its power limit moves its line at most at
+    ``v_p = P_max / (tension_fraction F_c)``, and both lines stay within ``v_p`` while
+    ``|delta_dot| <= 2 (v_p - |l_dot|)`` (0 if the main line alone runs faster than ``v_p``).
+    A load torque ``tension_fraction F_c r_s`` above the torque limit cannot be held at any
+    speed: 0. The result is the smaller of this and ``actuator.delta_rate_max``.
+    """
+    rate = p[P_DRATE]
+    tension = p[P_SFRAC] * line_force
+    if tension > 0.0:
+        if tension * p[P_SRD] > p[P_STMAX]:
+            return 0.0
+        v_p = p[P_SPMAX] / tension
+        rate = min(rate, max(0.0, 2.0 * (v_p - abs(l_dot))) / p[P_KDELTA])
+    return rate
 
 
 @njit(cache=True)
@@ -284,8 +334,22 @@ def derivs(x, delta_ref, torque_cmd, w, p, tab_a, tab_cl, tab_cd, xdot, aux):
         rdd = q_out / m_i
         ldd = -drum_force / m_d
 
-    # Steering actuator (eqn:Actuation_dyn) with position and rate limits.
-    om, dmax, rate = p[P_OMEGA], p[P_DMAX], p[P_DRATE]
+    # Steering motors: each holds the load torque tension_fraction F_c r_s of its line
+    # (> 0 pulls in, as T_m) within its torque and power limits; its drum turns at the pull-in
+    # speed -(l_dot -+ delta_dot / 2) / r_s (left, right; delta > 0 is a shorter left line).
+    # The power it delivers to the line is torque times that speed.
+    r_s = p[P_SRD]
+    t_s = p[P_SFRAC] * f_c * r_s
+    half_rate = 0.5 * p[P_KDELTA] * x[DMD]
+    om_l = -(x[LD] - half_rate) / r_s
+    om_r = -(x[LD] + half_rate) / r_s
+    t_l = _limit(t_s, om_l, p[P_STMAX], p[P_SPMAX])
+    t_r = _limit(t_s, om_r, p[P_STMAX], p[P_SPMAX])
+
+    # Steering actuator (eqn:Actuation_dyn) with position and rate limits; the rate limit is
+    # the one the steering motors allow.
+    om, dmax = p[P_OMEGA], p[P_DMAX]
+    rate = steering_rate_limit(f_c, x[LD], p)
     ref = min(max(delta_ref, -dmax), dmax) / p[P_KDELTA]
     dmdd = om * om * (ref - x[DM]) - 2.0 * p[P_ZETA] * om * x[DMD]
     if (x[DMD] >= rate and dmdd > 0.0) or (x[DMD] <= -rate and dmdd < 0.0):
@@ -304,11 +368,15 @@ def derivs(x, delta_ref, torque_cmd, w, p, tab_a, tab_cl, tab_cd, xdot, aux):
     aux[A_WT1], aux[A_WT3] = wt1, wt3
     aux[A_FAN], aux[A_FAE], aux[A_FAD] = fan, fae, fad
     aux[A_MI], aux[A_MG] = m_i, m_g
+    aux[A_STL], aux[A_STR] = t_l, t_r
+    aux[A_SPL], aux[A_SPR] = t_l * om_l, t_r * om_r
+    aux[A_SRATE] = rate
 
 
 @njit(cache=True)
-def _project(x, p):
-    """Enforce the hard constraints after an integration step."""
+def _project(x, p, rate):
+    """Enforce the hard constraints after an integration step (``rate``: the steering rate
+    limit, from the step's last evaluation)."""
     dmax = p[P_DMAX] / p[P_KDELTA]
     if x[DM] > dmax:
         x[DM] = dmax
@@ -316,7 +384,7 @@ def _project(x, p):
     elif x[DM] < -dmax:
         x[DM] = -dmax
         x[DMD] = max(x[DMD], 0.0)
-    x[DMD] = min(max(x[DMD], -p[P_DRATE]), p[P_DRATE])
+    x[DMD] = min(max(x[DMD], -rate), rate)
     if x[R] > x[L]:
         # The kite reached the end of the released line: plastic impact, momentum conserved.
         r = x[R]
@@ -376,7 +444,7 @@ def step(x, delta_ref, torque_cmd, w, p, ta, tcl, tcd, h, n_sub, min_r, max_thet
     for k in range(n_sub):
         last[:] = x
         _rk4(x, delta_ref, torque_cmd, w, p, ta, tcl, tcd, h, k1, k2, k3, k4, xt, aux)
-        _project(x, p)
+        _project(x, p, aux[A_SRATE])
         code = _status(x, min_r, max_theta)
         if code != OK:
             x[:] = last

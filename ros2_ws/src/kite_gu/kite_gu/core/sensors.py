@@ -2,12 +2,14 @@
 
 Each sensor samples the true state at its own rate with white Gaussian noise and a constant
 bias, from its own random stream (derived from the simulator's seed), so changing one sensor's
-settings does not change another's noise.
+settings does not change another's noise. The noise is drawn in blocks (:class:`_Channel`),
+which gives the same numbers as drawing it sample by sample, only faster.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,6 +17,7 @@ import numpy as np
 from .params import SensorParams
 
 _EPS_T = 1e-9
+_BLOCK = 4096  # standard normals drawn at a time per sensor stream
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,21 +70,57 @@ class Measurements:
     anemometer: AnemometerSample | None = None
 
 
-class _Clock:
-    """Sample schedule of one sensor: due whenever simulated time passes the next tick."""
+class _Channel:
+    """Schedule and noise of one sensor.
 
-    def __init__(self, rate_hz: float):
+    The schedule is due whenever simulated time passes the next tick. The first sample falls
+    one period after the start (the simulator's first step ends at ``t = dt``), so every
+    interval is one period.
+
+    The noise is the sensor's own random stream drawn in blocks of about ``_BLOCK`` standard
+    normals, already multiplied by each component's standard deviation and handed out one
+    sample (row) at a time. A Generator fills an array with the same numbers, in the same
+    order, as it would give one draw at a time, so the samples equal those of per-sample
+    draws, and the block size changes nothing but the speed.
+
+    Parameters
+    ----------
+    rate_hz : float
+        sample rate [Hz].
+    rng : numpy.random.Generator
+        the sensor's stream (owned by this object).
+    scales : tuple of float
+        standard deviation of each noise component of a sample [unit of the component].
+    """
+
+    __slots__ = ("period", "next", "_rng", "_scales", "_rows", "_block", "_i")
+
+    def __init__(self, rate_hz: float, rng: np.random.Generator, scales: tuple[float, ...]):
         self.period = 1.0 / rate_hz
-        # The first sample falls one period after the start (the simulator's first step ends
-        # at t = dt), so every interval is one period.
         self.next = self.period
+        self._rng = rng
+        self._scales = np.array(scales, dtype=np.float64)
+        self._block = max(1, _BLOCK // len(scales))
+        self._rows: list[list[float]] = []
+        self._i = 0
 
     def due(self, t: float) -> bool:
+        """Whether a sample is due at ``t``; if so, the schedule moves past ``t``."""
         if t + _EPS_T < self.next:
             return False
         while self.next <= t + _EPS_T:
             self.next += self.period
         return True
+
+    def noise(self) -> list[float]:
+        """Noise of the next sample: one value per component (as Python floats)."""
+        i = self._i
+        if i == len(self._rows):
+            z = self._rng.standard_normal((self._block, len(self._scales)))
+            self._rows = (z * self._scales).tolist()
+            i = 0
+        self._i = i + 1
+        return self._rows[i]
 
 
 class SensorSuite:
@@ -89,57 +128,74 @@ class SensorSuite:
 
     def __init__(self, params: SensorParams, seed_seq: np.random.SeedSequence):
         self.params = params
-        streams = seed_seq.spawn(4)
-        self._rng = [np.random.default_rng(s) for s in streams]
-        self._clocks = [
-            _Clock(params.line_angle.rate_hz),
-            _Clock(params.encoders.rate_hz),
-            _Clock(params.load_cell.rate_hz),
-            _Clock(params.anemometer.rate_hz),
-        ]
+        la, e, lc, an = params.line_angle, params.encoders, params.load_cell, params.anemometer
+        rng = [np.random.default_rng(s) for s in seed_seq.spawn(4)]
+        self._line_angle = _Channel(la.rate_hz, rng[0], (la.noise_std,) * 2)
+        self._encoders = _Channel(
+            e.rate_hz, rng[1], (e.length_noise_std,) * 3 + (e.speed_noise_std,) * 3
+        )
+        self._load_cell = _Channel(lc.rate_hz, rng[2], (lc.noise_std,))
+        self._anemometer = _Channel(
+            an.rate_hz, rng[3], (an.speed_noise_std, an.direction_noise_std)
+        )
 
     def sample(
         self,
         t: float,
         phi: float,
         theta: float,
-        lengths: tuple[float, float, float],
-        speeds: tuple[float, float, float],
+        lengths: Sequence[float],
+        speeds: Sequence[float],
         main_force: float,
-        wind_ground: np.ndarray,
+        wind_ground: Sequence[float],
     ) -> Measurements:
+        """Samples due at ``t`` of the true values given.
+
+        Parameters
+        ----------
+        t : float
+            simulated time [s] (the sample stamps).
+        phi, theta : float
+            line azimuth and elevation at the lead-out sheave [rad].
+        lengths, speeds : sequence of 3 float
+            line released [m] and reel-out speed [m/s] of the main, left and right drums.
+        main_force : float
+            main line tension [N].
+        wind_ground : sequence of float
+            wind velocity in G at the anemometer [m/s] (the first two components are used).
+        """
         p = self.params
         la = dr = lc = an = None
-        if self._clocks[0].due(t):
-            n = self._rng[0].standard_normal(2) * p.line_angle.noise_std
-            la = LineAngleSample(
-                t, phi + p.line_angle.bias_phi + n[0], theta + p.line_angle.bias_theta + n[1]
-            )
-        if self._clocks[1].due(t):
-            e = p.encoders
-            n = self._rng[1].standard_normal(6)
+        ch = self._line_angle
+        if ch.due(t):
+            n = ch.noise()
+            a = p.line_angle
+            la = LineAngleSample(t, phi + a.bias_phi + n[0], theta + a.bias_theta + n[1])
+        ch = self._encoders
+        if ch.due(t):
+            n = ch.noise()
+            b = p.encoders.length_bias
             dr = DrumSample(
                 t,
-                tuple(v + e.length_bias + e.length_noise_std * n[i] for i, v in enumerate(lengths)),
-                tuple(v + e.speed_noise_std * n[3 + i] for i, v in enumerate(speeds)),
+                (lengths[0] + b + n[0], lengths[1] + b + n[1], lengths[2] + b + n[2]),
+                (speeds[0] + n[3], speeds[1] + n[4], speeds[2] + n[5]),
             )
-        if self._clocks[2].due(t):
-            lc = LoadCellSample(
-                t,
-                main_force
-                + p.load_cell.bias
-                + p.load_cell.noise_std * self._rng[2].standard_normal(),
-            )
-        if self._clocks[3].due(t):
+        ch = self._load_cell
+        if ch.due(t):
+            lc = LoadCellSample(t, main_force + p.load_cell.bias + ch.noise()[0])
+        ch = self._anemometer
+        if ch.due(t):
+            n = ch.noise()
             a = p.anemometer
-            n = self._rng[3].standard_normal(2)
-            speed = math.hypot(wind_ground[0], wind_ground[1])
-            direction = math.atan2(wind_ground[1], wind_ground[0])
+            wx, wy = wind_ground[0], wind_ground[1]
             an = AnemometerSample(
                 t,
-                max(0.0, speed + a.speed_bias + a.speed_noise_std * n[0]),
-                math.remainder(
-                    direction + a.direction_bias + a.direction_noise_std * n[1], 2.0 * math.pi
-                ),
+                max(0.0, math.hypot(wx, wy) + a.speed_bias + n[0]),
+                math.remainder(math.atan2(wy, wx) + a.direction_bias + n[1], 2.0 * math.pi),
             )
+        if la is None and dr is None and lc is None and an is None:
+            return _NOTHING
         return Measurements(la, dr, lc, an)
+
+
+_NOTHING = Measurements()

@@ -38,7 +38,15 @@ class Commands:
 
 @dataclass(frozen=True, slots=True)
 class Truth:
-    """True state and internals of the simulated system at time ``t`` (SI units, radians)."""
+    """True state and internals of the simulated system at time ``t`` (SI units, radians).
+
+    ``steering_tension`` is the tension of each steering line [N]. ``steering_torques`` are the
+    torques of the (left, right) steering motors [N m], ``> 0`` pulling the line in as
+    ``motor_torque``, after their torque and power limits; ``steering_powers`` [W] are each
+    torque times its drum's speed in the pull-in direction, i.e. the power the motor delivers
+    to its line (``> 0`` reeling in against the tension, ``< 0`` braking a line that pays
+    out).
+    """
 
     t: float
     theta: float
@@ -65,6 +73,8 @@ class Truth:
     psi: float
     steering_lengths: tuple[float, float]
     steering_tension: float
+    steering_torques: tuple[float, float]
+    steering_powers: tuple[float, float]
 
 
 def state_from_initial(init: InitialState) -> np.ndarray:
@@ -92,6 +102,7 @@ class Simulator:
         self.packed = m.pack(self.params)
         self._seed = self.params.sim.seed if seed is None else seed
         self._aux = np.zeros(m.N_AUX)
+        self._dt_cache = (math.nan, 1, math.nan)  # (dt, n, h) of the last step
         self.reset()
 
     # ----------------------------------------------------------------------------- life cycle
@@ -151,7 +162,10 @@ class Simulator:
             raise SimulationEnded(self.ended, self.t)
         if not (math.isfinite(cmd.delta_ref) and math.isfinite(cmd.motor_torque)):
             raise ValueError(f"commands must be finite, got {cmd!r}")
-        n, h = self.substeps(dt)
+        last_dt, n, h = self._dt_cache
+        if dt != last_dt:
+            n, h = self.substeps(dt)
+            self._dt_cache = (dt, n, h)
         w = self.wind.advance(self.t, dt)
         p, ta, tcl, tcd = self.packed
         sim = self.params.sim
@@ -182,40 +196,52 @@ class Simulator:
 
     # ----------------------------------------------------------------------------- outputs
     def _truth(self) -> Truth:
-        x, a = self.x, self._aux
-        th, ph, r = x[m.TH], x[m.PH], x[m.R]
-        ct = math.cos(th)
-        delta = self.params.actuator.k_delta * x[m.DM]
+        # Python floats from one tolist() each: indexing the arrays element by element and
+        # computing with NumPy scalars costs more than the rest of this method.
+        th, ph, r, thd, phd, rd, ll, ld, dm, dmd = self.x.tolist()
+        a = self._aux.tolist()
+        st, ct = math.sin(th), math.cos(th)
+        sp, cp = math.sin(ph), math.cos(ph)
+        k_delta = self.params.actuator.k_delta
+        delta = k_delta * dm
         z_an = self.params.sensors.anemometer.height
-        wind_an = m.wind_at(z_an, self.wind.vector)
         frac = self.params.steering_drums.tension_fraction
+        # Velocity in G: A_LG^T (r theta_dot, r cos(theta) phi_dot, -r_dot) (eqn:A_LG,
+        # eqn:L_Vp), as frames.to_ground but without a call into compiled code.
+        vn, ve, vd = r * thd, r * ct * phd, -rd
         return Truth(
             t=self.t,
             theta=th,
             phi=ph,
             r=r,
-            theta_dot=x[m.THD],
-            phi_dot=x[m.PHD],
-            r_dot=x[m.RD],
-            line_released=x[m.L],
-            reel_speed=x[m.LD],
+            theta_dot=thd,
+            phi_dot=phd,
+            r_dot=rd,
+            line_released=ll,
+            reel_speed=ld,
             delta=delta,
-            delta_dot=self.params.actuator.k_delta * x[m.DMD],
+            delta_dot=k_delta * dmd,
             line_force=a[m.A_FC],
             motor_torque=a[m.A_TM],
             taut=bool(a[m.A_TAUT]),
-            position=(r * math.cos(ph) * ct, r * math.sin(ph) * ct, r * math.sin(th)),
-            velocity=m.kite_velocity_ground(x),
+            position=(r * cp * ct, r * sp * ct, r * st),
+            velocity=(
+                -cp * st * vn - sp * ve - cp * ct * vd,
+                -sp * st * vn + cp * ve - sp * ct * vd,
+                ct * vn - st * vd,
+            ),
             wind_at_kite=(a[m.A_WX], a[m.A_WY], a[m.A_WZ]),
-            wind_at_anemometer=wind_an,
+            wind_at_anemometer=m.wind_at(z_an, self.wind.vector),
             alpha=a[m.A_ALPHA],
             c_l=a[m.A_CL],
             c_d_eq=a[m.A_CDEQ],
             apparent_wind=a[m.A_WA],
             psi=a[m.A_PSI],
             # delta > 0 is a shorter left line (paper, sec:SystemDescription).
-            steering_lengths=(x[m.L] - 0.5 * delta, x[m.L] + 0.5 * delta),
+            steering_lengths=(ll - 0.5 * delta, ll + 0.5 * delta),
             steering_tension=frac * a[m.A_FC],
+            steering_torques=(a[m.A_STL], a[m.A_STR]),
+            steering_powers=(a[m.A_SPL], a[m.A_SPR]),
         )
 
     def _measure(self) -> Measurements:
@@ -230,7 +256,7 @@ class Simulator:
             (tr.line_released, left, right),
             (tr.reel_speed, tr.reel_speed - dd, tr.reel_speed + dd),
             main_force,
-            np.asarray(tr.wind_at_anemometer),
+            tr.wind_at_anemometer,
         )
 
     @property
