@@ -25,10 +25,10 @@ def test_defaults_are_the_papers_tables() -> None:
     assert s.actuator.omega_cl == 78.0
     assert s.actuator.zeta_cl == 0.7
     assert s.actuator.k_delta == 1.0
-    assert s.control.traction_gain == 0.056
-    assert s.control.retraction_gain == 0.28
-    assert s.control.k_theta == -2.5
-    assert s.control.k_sf == (-1.4, -4.6)
+    # (the gains K_c this model needs differ from the table; docs/control.md says why)
+    assert s.control.retraction.k_theta == -2.5
+    assert s.control.retraction.k_sf == (-1.4, -4.6)
+    assert s.control.retraction.k_sf_convention == "printed"
     assert s.control.theta_ref == 1.0
     # Three lines (sec:SystemDescription), 10 kW main generator.
     assert s.tether.n_lines == 3
@@ -46,13 +46,14 @@ def test_load_params_overrides_and_keeps_defaults(tmp_path: Path) -> None:
         tmp_path,
         "wing:\n  area: 12.5\nwind:\n  speed: 7.0\n"
         "  gusts:\n    - {t_start: 3.0, speed_gain: 0.2}\n"
-        "control:\n  k_sf: [1.4, 4.6]\nsim:\n  initial:\n    r: 120.0\n",
+        "control:\n  retraction:\n    k_sf: [1.4, 4.6]\n    k_sf_convention: proposition1\n"
+        "sim:\n  initial:\n    r: 120.0\n",
     )
     s = prm.load_params(path)
     d = prm.SystemParams()
     assert s.wing.area == 12.5
     assert s.wind.speed == 7.0
-    assert s.control.k_sf == (1.4, 4.6)
+    assert s.control.retraction.k_sf == (1.4, 4.6)
     assert s.sim.initial.r == 120.0
     assert s.wind.gusts == (prm.Gust(t_start=3.0, speed_gain=0.2),)
     assert s.wind.gusts[0].duration == prm.Gust().duration
@@ -67,7 +68,10 @@ def test_load_params_overrides_and_keeps_defaults(tmp_path: Path) -> None:
     expected = prm.replace_path(d, "wing.area", 12.5)
     expected = prm.replace_path(expected, "wind.speed", 7.0)
     expected = prm.replace_path(expected, "wind.gusts", (prm.Gust(t_start=3.0, speed_gain=0.2),))
-    expected = prm.replace_path(expected, "control.k_sf", [1.4, 4.6])
+    retraction = dataclasses.replace(
+        d.control.retraction, k_sf=(1.4, 4.6), k_sf_convention="proposition1"
+    )  # both at once: each alone has the wrong sign for the other
+    expected = prm.replace_path(expected, "control.retraction", retraction)
     expected = prm.replace_path(expected, "sim.initial.r", 120.0)
     assert s == expected
 
@@ -90,7 +94,7 @@ def test_empty_yaml_gives_defaults(tmp_path: Path) -> None:
         ("wing:\n  area: true\n", "wing.area", "True"),  # bool for a number
         ("tether:\n  n_lines: 2.5\n", "tether.n_lines", "2.5"),  # float for an int
         ("wind:\n  gusts:\n    - {speed_gain: 9.0}\n", "wind.gusts[0].speed_gain", "9.0"),
-        ("control:\n  k_sf: [1.0, x]\n", "control.k_sf[1]", "'x'"),
+        ("control:\n  retraction:\n    k_sf: [1.0, x]\n", "control.retraction.k_sf[1]", "'x'"),
         ("wind:\n  speed: .nan\n", "wind.speed", "nan"),
     ],
 )
@@ -150,9 +154,9 @@ def test_direct_construction_validates() -> None:
     with pytest.raises(ConfigError, match="zeta_cl"):
         prm.ActuatorParams(zeta_cl=0.0)  # open lower bound
     with pytest.raises(ConfigError, match="k_theta"):
-        prm.ControlParams(k_theta=0.0)  # must be < 0
+        prm.RetractionParams(k_theta=0.0)  # must be < 0
     with pytest.raises(ConfigError, match="k_sf"):
-        prm.ControlParams(k_sf=(1.0, 2.0, 3.0))
+        prm.RetractionParams(k_sf=(1.0, 2.0, 3.0))
     with pytest.raises(ConfigError, match="aero_alpha"):
         prm.WingParams(aero_alpha=(0.0, 0.1, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6))  # not increasing
     with pytest.raises(ConfigError, match="aero_cl"):
@@ -258,7 +262,7 @@ def test_records_are_frozen() -> None:
     s = prm.SystemParams()
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.wing.area = 3.0  # type: ignore[misc]
-    assert math.isclose(s.wing.base_pitch, math.radians(-3.0))
+    assert math.isclose(s.wing.base_pitch, math.radians(3.0))
 
 
 def test_yaml_number_written_as_text_gets_a_hint(tmp_path) -> None:

@@ -189,7 +189,10 @@ def steering_for_elevation(
             ok = sol.success and abs(sol.x[0]) < params.wing.span and 0 < sol.x[1] < math.pi
             if not ok or np.max(np.abs(resid(sol.x))) > 1e-8:
                 continue
-            alpha = pb.accel(theta, phi_w + s * sol.x[1], s * sol.x[0])[2][m.A_ALPHA]
+            aux = pb.accel(theta, phi_w + s * sol.x[1], s * sol.x[0])[2]
+            if aux[m.A_FC] <= 0.0:
+                continue  # a slack line cannot hold the wing: not a physical equilibrium
+            alpha = aux[m.A_ALPHA]
             key = (not a_lo <= alpha <= a_hi, abs(sol.x[1] - 0.5 * math.pi))
             if best_key is None or key < best_key:
                 best, best_key = sol, key

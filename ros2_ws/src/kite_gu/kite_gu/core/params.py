@@ -20,6 +20,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, TypeVar
 
+from . import laws
 from .errors import ConfigError
 
 T = TypeVar("T")
@@ -60,7 +61,7 @@ def param(
 def choice(default: str, choices: tuple[str, ...], doc: str, source: str = "") -> Any:
     """Declare a text field that must be one of ``choices``."""
     meta = {
-        "unit": "",
+        "unit": "-",
         "doc": f"{doc} (one of {', '.join(choices)})",
         "choices": choices,
         "source": source,
@@ -96,12 +97,13 @@ class WingParams:
     span: float = param(2.7, "m", "wing span d_s", 0.0, lo_open=True, source=PAPER_SYS)
     mass: float = param(2.45, "kg", "wing mass m", 0.0, lo_open=True, source=PAPER_SYS)
     base_pitch: float = param(
-        math.radians(-3.0),
+        math.radians(3.0),
         "rad",
-        "base pitch alpha_0: angle of attack = alpha_0 + Delta_alpha (-3 deg)",
+        "base pitch alpha_0: angle of attack = alpha_0 + Delta_alpha (+3 deg)",
         math.radians(-10.0),
         math.radians(20.0),
-        source="chosen: traction angle of attack about 12 deg, below the C_L peak (docs/model.md)",
+        source="chosen: the paper's 2.5 m/s reel-in at W0 = 5 m/s has a static border position "
+        "(docs/model.md)",
     )
     parasitic_drag: float = param(
         0.06,
@@ -259,15 +261,25 @@ class SteeringDrumParams:
     power_max: float = param(
         5_000.0,
         "W",
-        "rated power of each steering motor",
+        "power limit |torque omega| of each steering motor",
         0.0,
         lo_open=True,
         source="paper, sec:SystemDescription (5 kW)",
     )
+    torque_max: float = param(
+        100.0,
+        "N m",
+        "torque limit of each steering motor (1 kN of line tension at the default radius)",
+        0.0,
+        lo_open=True,
+        source="chosen: 5 kW at a rated speed of 50 rad/s (5 m/s of line at 0.1 m, above the "
+        "paper's 2.5 m/s reel-in plus half the 3 m/s steering rate) (docs/model.md)",
+    )
     tension_fraction: float = param(
         0.0,
         "-",
-        "share of the line force carried by each steering line (reported loads only)",
+        "share of the line force carried by each steering line (loads the steering motors; "
+        "the main drum still takes the whole force)",
         0.0,
         0.3,
         hi_open=True,
@@ -426,20 +438,146 @@ class SimParams:
     initial: InitialState = sub(InitialState)
 
 
-@record
-class ControlParams:
-    """Controller gains of ``tab:control_params_Ctrl`` (used by the control issue)."""
+_TUNED = "chosen in this model (docs/control.md)"
 
-    traction_gain: float = param(
-        0.056, "m/rad", "gamma feedback gain K_c (traction)", 0.0, lo_open=True, source=PAPER_CTRL
+
+@record
+class TractionParams:
+    """Figure-eight crosswind flight by target points (FaZg13, as the paper's ``sec:results``)."""
+
+    gain: float = param(
+        0.224,
+        "m/rad",
+        "velocity angle feedback gain K_c in traction: delta_ref = K_c (gamma_ref - gamma)",
+        0.0,
+        5.0,
+        lo_open=True,
+        source="paper's 0.056 m/rad times the reference simulator's output scale 4 "
+        "(docs/control.md: 0.056 does not turn the wing up against gravity here)",
     )
-    retraction_gain: float = param(
-        0.28,
+    launch_gain: float = param(
+        0.5,
+        "m/rad",
+        "K_c at the start of a traction phase, until the wing is downwind "
+        "(|phi - phi_W| < target_azimuth)",
+        0.0,
+        5.0,
+        lo_open=True,
+        source="paper, sec:results (K_c kept higher after the retraction); value chosen",
+    )
+    delta_max: float = param(
+        1.0, "m", "saturation of delta_ref in traction", 0.0, lo_open=True, source=_TUNED
+    )
+    target_azimuth: float = param(
+        0.3,
+        "rad",
+        "targets at phi_W -+ this azimuth (switching when the wing passes them)",
+        0.0,
+        1.5,
+        lo_open=True,
+        source="reference group's public simulator (0.3 rad)",
+    )
+    target_elevation: float = param(
+        0.45,
+        "rad",
+        "target elevation at target_reference_length of line",
+        0.0,
+        1.4,
+        source="chosen; the public simulator's 0.3 rad at 50 m flies eights at 0.2-0.3 rad here",
+    )
+    target_reference_length: float = param(
+        50.0, "m", "line length at which the targets sit at target_elevation", 1.0
+    )
+    target_elevation_slope: float = param(
+        0.002,
+        "rad/m",
+        "target elevation rise per metre of line beyond target_reference_length",
+        0.0,
+        0.05,
+        source=_TUNED,
+    )
+
+
+@record
+class TransitionParams:
+    """From figure-eights to the border of the wind window by a target point there."""
+
+    gain: float = param(
+        0.8,
+        "m/rad",
+        "K_c while flying to the border target",
+        0.0,
+        5.0,
+        lo_open=True,
+        source=_TUNED,
+    )
+    target_azimuth: float = param(
+        1.0,
+        "rad",
+        "target at phi_W + side * this azimuth and theta_ref (the wing climbs while it still "
+        "has apparent wind; the retraction controller takes it the rest of the way)",
+        0.5,
+        2.5,
+        source=_TUNED,
+    )
+    done_azimuth: float = param(
+        1.2,
+        "rad",
+        "the retraction controller takes over once side * (phi - phi_W) exceeds this",
+        0.3,
+        2.5,
+        source=_TUNED,
+    )
+    done_elevation_error: float = param(
+        0.2,
+        "rad",
+        "... and |theta - theta_ref| is below this",
+        0.0,
+        lo_open=True,
+        source=_TUNED,
+    )
+    done_speed: float = param(
+        3.0,
+        "m/s",
+        "... and the wing's tangential speed r sqrt(theta_dot^2 + cos^2(theta) phi_dot^2) is "
+        "below this (the elevation controller expects a nearly static wing)",
+        0.0,
+        lo_open=True,
+        source=_TUNED,
+    )
+    timeout: float = param(
+        30.0,
+        "s",
+        "the retraction controller takes over after this long anyway",
+        0.0,
+        lo_open=True,
+    )
+
+
+@record
+class RetractionParams:
+    """Both retraction controllers of ``sec:Automatic_Retraction``."""
+
+    controller: str = choice(
+        "elevation",
+        ("elevation", "velocity_angle"),
+        "retraction controller: elevation dynamics (eqn:K_statefeedback) or regularized "
+        "velocity angle (eqn:GA_Ref_Retract, eqn:VelocityAngleCtrlLaw)",
+    )
+    side: str = choice(
+        "left",
+        ("left", "right", "nearest"),
+        "border of the wind window: left (phi - phi_W = +pi/2), right, or the one the wing "
+        "is nearer when the traction phase ends",
+    )
+    gain: float = param(
+        0.6,
         "m/rad",
         "gamma_r feedback gain K_c (retraction)",
         0.0,
         lo_open=True,
-        source=PAPER_CTRL,
+        source="paper's 0.28 m/rad about doubled: with 0.28 the wing sags to 0.19 rad in "
+        "retraction and crashes after it (docs/control.md)",
     )
     k_theta: float = param(
         -2.5,
@@ -449,11 +587,206 @@ class ControlParams:
         hi_open=True,
         source=PAPER_CTRL,
     )
+    gamma_min: float = param(
+        math.pi / 2 - 0.8,
+        "rad",
+        "lower saturation of gamma_r_ref (left side; mirrored on the right)",
+        0.0,
+        math.pi,
+        source=_TUNED,
+    )
+    gamma_max: float = param(
+        math.pi / 2 + 0.8,
+        "rad",
+        "upper saturation of gamma_r_ref (left side; mirrored on the right)",
+        0.0,
+        math.pi,
+        source=_TUNED,
+    )
     k_sf: tuple[float, ...] = param(
         (-1.4, -4.6),
         "m/rad, m s/rad",
-        "state feedback gains [k1, k2] as printed in the paper",
+        "state feedback gains [k1, k2] as printed in the paper (see k_sf_convention)",
         source=PAPER_CTRL,
+    )
+    k_sf_convention: str = choice(
+        "printed",
+        ("printed", "proposition1"),
+        "input sign the gains belong to: 'printed' = B = [0, -C] of eqn:UncertainLinSystem "
+        "(the table's negative gains), 'proposition1' = B = [0, +C] (positive gains); either "
+        "way the law applied to the wing is delta_ref = delta_eq - K x' with K > 0",
+        source="docs/control.md (sign trap)",
+    )
+    gain_source: str = choice(
+        "given",
+        ("given", "lq"),
+        "elevation gains: k_sf as given, or LQ with identity weights on eqn:UncertainLinSystem "
+        "at the design point",
+    )
+    feedforward: str = choice(
+        "equilibrium",
+        ("equilibrium", "none"),
+        "feed-forward delta_eq of the elevation controller: from the equilibrium solver at the "
+        "design wind and reel speed, scheduled over the line length, or none",
+        source="notes: the paper linearizes around an equilibrium point",
+    )
+    velocity_angle_feedforward: str = choice(
+        "none",
+        ("equilibrium", "none"),
+        "the same feed-forward added to the velocity-angle law (none: the paper's law)",
+    )
+    design_wind_speed: float = param(
+        5.0, "m/s", "wind speed W0 of the design point", 0.0, lo_open=True, source="sec:results"
+    )
+    design_reel_speed: float = param(
+        -2.5,
+        "m/s",
+        "reel-out speed of the design point (< 0: reel-in)",
+        -20.0,
+        0.0,
+        source="sec:results",
+    )
+    design_length: float = param(
+        150.0, "m", "line length of the LQ design point", 1.0, source="sec:results"
+    )
+    max_steering: float = param(
+        1.0, "m", "saturation of delta_ref in retraction", 0.0, lo_open=True, source=_TUNED
+    )
+
+
+@record
+class SupervisorParams:
+    """The phase machine traction -> transition -> retraction -> traction."""
+
+    max_length: float = param(
+        150.0, "m", "traction ends at this line length", 1.0, source="paper, sec:results"
+    )
+    min_length: float = param(
+        50.0, "m", "retraction ends at this line length", 1.0, source="paper, sec:results"
+    )
+    cycles: int = param(3, "-", "power cycles to fly (0: until stopped)", 0)
+    min_elevation: float = param(
+        0.15,
+        "rad",
+        "below this elevation the wing is steered upwards (recovery) until min_elevation + "
+        "recovery_margin",
+        0.0,
+        1.0,
+        source=_TUNED,
+    )
+    recovery_margin: float = param(0.1, "rad", "hysteresis of the low-elevation recovery", 0.0)
+    max_elevation: float = param(
+        1.35,
+        "rad",
+        "above this elevation the wing is steered down (towards the wind direction)",
+        0.5,
+        math.pi / 2,
+        source=_TUNED,
+    )
+    max_line_force: float = param(
+        2500.0,
+        "N",
+        "above this line force the drum pays line out at low torque (torque_min)",
+        0.0,
+        lo_open=True,
+        source="main drum torque limit 480 N m / 0.16 m = 3 kN, with a margin",
+    )
+    estimate_timeout: float = param(
+        0.5,
+        "s",
+        "an invalid estimate for longer than this puts the supervisor in 'safe'",
+        0.0,
+    )
+
+
+@record
+class ReelingParams:
+    """Torque reeling of the main drum (``ssec:Retr_Reeling``)."""
+
+    traction_coefficient: float = param(
+        0.0,
+        "kg/m",
+        "Ccal of eqn:T_mot_opt; 0 = from the estimator's C_L, E_eq, A and rho (eqn:CWTFmodel)",
+        0.0,
+    )
+    torque_min: float = param(
+        20.0,
+        "N m",
+        "lower torque bound in traction (keeps the lines taut, lets the drum start)",
+        0.0,
+        source=_TUNED,
+    )
+    torque_max: float = param(
+        400.0,
+        "N m",
+        "upper torque bound (overload); at most main_drum.torque_max",
+        0.0,
+        lo_open=True,
+        source="below main_drum.torque_max (480 N m)",
+    )
+    retraction_mode: str = choice(
+        "speed",
+        ("speed", "torque"),
+        "retraction by speed control to retraction_speed, or by constant retraction_torque",
+    )
+    retraction_speed: float = param(
+        -2.5,
+        "m/s",
+        "reel-out speed reference in retraction (< 0: reel-in)",
+        -20.0,
+        0.0,
+        hi_open=True,
+        source="paper, sec:results (2.5 m/s)",
+    )
+    transition_speed: float = param(
+        -1.0,
+        "m/s",
+        "reel-out speed reference during the transition (0: hold the line, < 0: reel in)",
+        -20.0,
+        0.0,
+        source=_TUNED,
+    )
+    retraction_torque: float = param(
+        30.0, "N m", "constant torque in retraction (torque mode)", 0.0, lo_open=True
+    )
+    speed_gain: float = param(
+        400.0,
+        "N s/m",
+        "speed loop gain k_v: T_m = r_d (F + k_v (l_dot - l_dot_ref))",
+        0.0,
+        lo_open=True,
+        source=_TUNED,
+    )
+    acceleration: float = param(
+        1.0,
+        "m/s^2",
+        "ramp of the reel speed reference at phase changes",
+        0.0,
+        lo_open=True,
+        source=_TUNED,
+    )
+    torque_rate: float = param(
+        400.0,
+        "N m/s",
+        "slew-rate limit of the torque command (rate-limited hand-over)",
+        0.0,
+        lo_open=True,
+        source=_TUNED,
+    )
+
+
+@record
+class ControlParams:
+    """Controllers, supervisor and reeling (``sec:Automatic_Retraction``,
+    ``tab:control_params_Ctrl``)."""
+
+    rate: float = param(
+        100.0,
+        "Hz",
+        "control rate (estimator, controllers, reeling)",
+        1.0,
+        1000.0,
+        source="reference group's public simulator (10 ms)",
     )
     theta_ref: float = param(
         1.0,
@@ -465,6 +798,195 @@ class ControlParams:
         hi_open=True,
         source=PAPER_CTRL,
     )
+    traction: TractionParams = sub(TractionParams)
+    transition: TransitionParams = sub(TransitionParams)
+    retraction: RetractionParams = sub(RetractionParams)
+    supervisor: SupervisorParams = sub(SupervisorParams)
+    reeling: ReelingParams = sub(ReelingParams)
+
+
+# Estimator settings (used by core/estimator.py).
+DIRECTION_SOURCES = ("anemometer", "traction")
+
+_FILTER_SRC = "chosen: rate error about 0.01-0.02 rad/s in simulated figure-eights (tests)"
+
+
+@record
+class EstimatorParams:
+    """Settings of :class:`Estimator` (SI units, radians)."""
+
+    # --- angle filters (phi, theta) ---------------------------------------------------------
+    angle_jerk_psd: float = param(
+        2.0,
+        "rad^2/s^5",
+        "spectral density of the white jerk driving the phi and theta filters",
+        0.0,
+        lo_open=True,
+        source=_FILTER_SRC,
+    )
+    angle_noise_std: float = param(
+        0.0035,
+        "rad",
+        "line angle sensor noise std (measurement noise of the angle filters)",
+        0.0,
+        lo_open=True,
+        source="line angle sensor (sensors.LineAngleSensorParams, 0.2 deg)",
+    )
+    angle_rate_init_std: float = param(
+        1.0, "rad/s", "initial std of an angle rate (filter start)", 0.0, lo_open=True
+    )
+    angle_accel_init_std: float = param(
+        1.0, "rad/s^2", "initial std of an angular acceleration", 0.0, lo_open=True
+    )
+    # --- line length filter -----------------------------------------------------------------
+    length_jerk_psd: float = param(
+        5.0,
+        "m^2/s^5",
+        "spectral density of the white jerk driving the line length filter",
+        0.0,
+        lo_open=True,
+        source="chosen: reel accelerations of a few m/s^2 at phase switches",
+    )
+    length_noise_std: float = param(
+        0.002,
+        "m",
+        "main drum encoder length noise std",
+        0.0,
+        lo_open=True,
+        source="drum encoders (sensors.EncoderParams)",
+    )
+    speed_noise_std: float = param(
+        0.02,
+        "m/s",
+        "main drum encoder speed noise std",
+        0.0,
+        lo_open=True,
+        source="drum encoders (sensors.EncoderParams)",
+    )
+    length_rate_init_std: float = param(
+        2.0, "m/s", "initial std of the reel-out speed", 0.0, lo_open=True
+    )
+    length_accel_init_std: float = param(
+        2.0, "m/s^2", "initial std of the reel acceleration", 0.0, lo_open=True
+    )
+    # --- gamma_r ----------------------------------------------------------------------------
+    c_fixed: float = param(
+        0.0,
+        "1/s",
+        "regularization constant c of eqn:Gamma_reg; 0 means automatic: c = W_est / r_est",
+        0.0,
+        10.0,
+        source="paper, ssec:Velocity_Angle_Based_Retraction (c about W0 / r)",
+    )
+    c_fallback: float = param(
+        0.05,
+        "1/s",
+        "c used in automatic mode while no wind speed estimate is valid",
+        0.0,
+        10.0,
+        lo_open=True,
+        source="5 m/s over 100 m of line (paper, sec:results)",
+    )
+    # --- input health -----------------------------------------------------------------------
+    line_angle_timeout: float = param(
+        0.1, "s", "line angles are stale after this long without a good sample", 0.0, lo_open=True
+    )
+    drum_timeout: float = param(
+        0.1, "s", "drum encoders are stale after this long", 0.0, lo_open=True
+    )
+    load_cell_timeout: float = param(
+        0.1, "s", "load cell is stale after this long", 0.0, lo_open=True
+    )
+    anemometer_timeout: float = param(
+        1.0, "s", "anemometer is stale after this long (it samples at 10 Hz)", 0.0, lo_open=True
+    )
+    # --- wind -------------------------------------------------------------------------------
+    direction_source: str = choice(
+        "anemometer",
+        DIRECTION_SOURCES,
+        "wind direction used for gamma_r and reported as phi_w",
+    )
+    anemometer_time_constant: float = param(
+        10.0,
+        "s",
+        "time constant of the anemometer low-pass (wind vector and speed)",
+        0.0,
+        lo_open=True,
+        source="chosen: averages out gusts, follows slow direction changes",
+    )
+    anemometer_height: float = param(
+        5.0, "m", "anemometer height z_a", 0.1, 100.0, source="paper, fig:GS1_front (about 5 m)"
+    )
+    shear_exponent: float = param(
+        0.0,
+        "-",
+        "power-law shear W(z) = W_a (z / z_a)^a for the wing wind (about 0.14 over open land)",
+        0.0,
+        1.0,
+        source="paper, eqn:L_W (uniform wind) and the simulator's default",
+    )
+    min_height: float = param(
+        0.5, "m", "heights below this use the wind at this height", 0.01, 100.0
+    )
+    # --- traction force model (eqn:CWTFmodel) -----------------------------------------------
+    air_density: float = param(
+        1.2, "kg/m^3", "air density rho", 0.0, lo_open=True, source=PAPER_SYS
+    )
+    wing_area: float = param(9.0, "m^2", "wing area A", 0.0, lo_open=True, source=PAPER_SYS)
+    lift_coefficient: float = param(
+        0.8,
+        "-",
+        "C_L in traction",
+        0.0,
+        lo_open=True,
+        source="paper, sec:results: C_L = 0.8 fitted to flight data",
+    )
+    efficiency: float = param(
+        3.5,
+        "-",
+        "equivalent efficiency E_eq in traction",
+        0.0,
+        lo_open=True,
+        source="paper, sec:results: E_eq = 3.2-3.7 fitted to flight data",
+    )
+    gravity_mass: float = param(
+        3.5,
+        "kg",
+        "mass whose weight the line carries besides the traction force (wing + half the lines)",
+        0.0,
+        source="wing 2.45 kg (tab:system_params) + half of three 100 m lines",
+    )
+    traction_window: float = param(
+        20.0,
+        "s",
+        "length of the sliding window of the traction fit (a few figure-eights)",
+        0.0,
+        lo_open=True,
+        source="chosen: 3-4 figure-eights of about 6 s",
+    )
+    traction_min_samples: int = param(
+        300, "-", "minimum samples in the window for a traction estimate", 3
+    )
+    traction_min_phi_spread: float = param(
+        0.1,
+        "rad",
+        "minimum circular std of phi in the window (the fit needs crosswind motion)",
+        0.0,
+        lo_open=True,
+        source="chosen: figure-eights of +-0.3 rad have about 0.2 rad",
+    )
+    traction_hold: float = param(
+        120.0,
+        "s",
+        "a traction estimate stays valid this long after its last traction data (retraction)",
+        0.0,
+    )
+
+    def traction_coefficient(self) -> float:
+        """``Ccal`` of ``eqn:CWTFmodel`` from ``rho, A, C_L, E_eq`` [kg/m]."""
+        return laws.traction_coefficient(
+            self.air_density, self.wing_area, self.lift_coefficient, self.efficiency
+        )
 
 
 @record
@@ -478,6 +1000,7 @@ class SystemParams:
     wind: WindParams = sub(WindParams)
     sensors: SensorParams = sub(SensorParams)
     sim: SimParams = sub(SimParams)
+    estimator: EstimatorParams = sub(EstimatorParams)
     control: ControlParams = sub(ControlParams)
 
 
@@ -570,9 +1093,40 @@ def _wing_rules(w: WingParams, path: str) -> None:
         raise ConfigError(f"{path}aero_alpha: must be strictly increasing, got {w.aero_alpha}")
 
 
-def _control_rules(c: ControlParams, path: str) -> None:
+def _retraction_rules(c: RetractionParams, path: str) -> None:
     if len(c.k_sf) != 2:
         raise ConfigError(f"{path}k_sf: expected two gains [k1, k2], got {c.k_sf}")
+    sign = -1.0 if c.k_sf_convention == "printed" else 1.0
+    if c.gain_source == "given" and not all(sign * k > 0.0 for k in c.k_sf):
+        want = "negative" if sign < 0 else "positive"
+        raise ConfigError(
+            f"{path}k_sf: {list(c.k_sf)} has the wrong sign for k_sf_convention "
+            f"'{c.k_sf_convention}' (both gains must be {want}; see docs/control.md)"
+        )
+    if not c.gamma_min < 0.5 * math.pi < c.gamma_max:
+        raise ConfigError(
+            f"{path}gamma_min/gamma_max: need gamma_min < pi/2 < gamma_max, got "
+            f"[{c.gamma_min}, {c.gamma_max}] (reversed or not around the border)"
+        )
+
+
+def _supervisor_rules(c: SupervisorParams, path: str) -> None:
+    if not c.min_length < c.max_length:
+        raise ConfigError(
+            f"{path}min_length: {c.min_length} m must be below max_length {c.max_length} m"
+        )
+    if not c.min_elevation + c.recovery_margin < c.max_elevation:
+        raise ConfigError(
+            f"{path}min_elevation: {c.min_elevation} + recovery_margin {c.recovery_margin} rad "
+            f"must be below max_elevation {c.max_elevation} rad"
+        )
+
+
+def _reeling_rules(c: ReelingParams, path: str) -> None:
+    if not c.torque_min < c.torque_max:
+        raise ConfigError(
+            f"{path}torque_min: {c.torque_min} N m must be below torque_max {c.torque_max} N m"
+        )
 
 
 def _system_rules(s: SystemParams, path: str) -> None:
@@ -582,6 +1136,17 @@ def _system_rules(s: SystemParams, path: str) -> None:
             f"{path}actuator.delta_max: K_delta*delta_max = {limit} m must be "
             f"below the wing span {s.wing.span} m (roll psi = asin(delta/d_s))"
         )
+    c = s.control
+    if c.reeling.torque_max > s.main_drum.torque_max:
+        raise ConfigError(
+            f"{path}control.reeling.torque_max: {c.reeling.torque_max} N m exceeds the motor's "
+            f"main_drum.torque_max {s.main_drum.torque_max} N m"
+        )
+    if c.supervisor.min_length <= s.sim.min_tether_length:
+        raise ConfigError(
+            f"{path}control.supervisor.min_length: {c.supervisor.min_length} m must be above "
+            f"sim.min_tether_length {s.sim.min_tether_length} m"
+        )
     if s.sim.initial.r < s.sim.min_tether_length:
         raise ConfigError(
             f"{path}sim.initial.r: {s.sim.initial.r} m is below "
@@ -589,7 +1154,13 @@ def _system_rules(s: SystemParams, path: str) -> None:
         )
 
 
-_CROSS_RULES = {WingParams: _wing_rules, ControlParams: _control_rules, SystemParams: _system_rules}
+_CROSS_RULES = {
+    WingParams: _wing_rules,
+    RetractionParams: _retraction_rules,
+    SupervisorParams: _supervisor_rules,
+    ReelingParams: _reeling_rules,
+    SystemParams: _system_rules,
+}
 
 
 def _build(cls: type[T], data: Any, path: str) -> T:
