@@ -23,7 +23,9 @@ setup(
     extras_require={"test": ["pytest"]},
     entry_points={
         "console_scripts": [
+            "cycles = kite_gu.apps.cycles:main",
             "open_loop = kite_gu.apps.open_loop:main",
+            "reproduce = kite_gu.apps.reproduce:main",
         ],
     },
 )

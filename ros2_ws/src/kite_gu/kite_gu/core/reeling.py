@@ -1,13 +1,25 @@
 """Reeling laws of the main drum (``ssec:Retr_Reeling``).
 
-:class:`SpeedControl` holds a reel-out speed with the measured line force as feed-forward and a
-proportional speed loop: ``T_m = r_d F + k_v r_d (l_dot - l_dot_ref)``. The paper's sweeps over
-the reel-in speed need such a speed-controlled reel-in; with ``l_dot_ref = 0`` it holds the line.
+Sign: the motor torque ``T_m > 0`` pulls the line in (brakes reel-out); reel-out speed
+``l_dot > 0`` pays line out.
+
+* :class:`SpeedControl` holds a reel-out speed with the measured line force as feed-forward and
+  a proportional speed loop: ``T_m = r_d F + k_v r_d (l_dot - l_dot_ref)``.
+* :class:`Reeling` is the torque reeling of a power cycle: in traction ``T_m = 4 Ccal r_d
+  l_dot^2`` (``eqn:T_mot_opt``, reel-out near a third of the radial wind, Loyd) bounded to
+  ``[torque_min, torque_max]``; in the transition the line is held (speed reference ramped to
+  0); in retraction a constant torque or speed control to the set reel-in speed; in ``safe`` the
+  line is held. The speed reference moves at most ``acceleration`` and the torque command at
+  most ``torque_rate``, so a phase change never jerks the drum.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+
+from .control import DONE, RETRACTION, SAFE, TRACTION, TRANSITION
+from .params import SystemParams
 
 
 @dataclass
@@ -35,3 +47,84 @@ class SpeedControl:
         """Motor torque [N m] (``> 0`` pulls in) for the measured reel-out ``speed`` [m/s] and
         line ``force`` [N]."""
         return self.drum_radius * (max(force, 0.0) + self.gain * (speed - speed_ref))
+
+
+def optimal_torque(ccal: float, drum_radius: float, speed: float) -> float:
+    """``T_m = 4 Ccal r_d l_dot^2`` (``eqn:T_mot_opt``) for reel-out ``speed`` [m/s]; zero when
+    reeling in [N m]."""
+    return 4.0 * ccal * drum_radius * speed * speed if speed > 0.0 else 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class ReelingOutput:
+    """Torque command and what it came from."""
+
+    t: float
+    torque: float
+    mode: str
+    speed_ref: float
+    torque_unlimited: float
+
+
+class Reeling:
+    """Torque reeling of the power cycle; see the module docstring."""
+
+    def __init__(self, params: SystemParams):
+        self.params = params
+        self.rp = params.control.reeling
+        self.r_d = params.main_drum.radius
+        ccal = self.rp.traction_coefficient
+        self.ccal = ccal if ccal > 0.0 else params.estimator.traction_coefficient()
+        self.speed = SpeedControl(self.r_d, self.rp.speed_gain)
+        self.reset()
+
+    def reset(self) -> None:
+        self.torque = math.nan  # last command (NaN: none yet)
+        self.speed_ref = math.nan
+        self.t = math.nan
+        self.last: ReelingOutput | None = None
+
+    def update(self, t: float, phase: str, speed: float, force: float) -> ReelingOutput:
+        """Torque command at time ``t`` [s] for the ``phase`` and the measured reel-out
+        ``speed`` [m/s] and line ``force`` [N]. Non-finite measurements hold the last command
+        (the drum is never handed a NaN)."""
+        rp = self.rp
+        dt = 0.0 if self.t != self.t else max(0.0, t - self.t)
+        self.t = t
+        if not (math.isfinite(speed) and math.isfinite(force)):
+            held = 0.0 if self.torque != self.torque else self.torque
+            return self._out(t, held, "hold_last", self.speed_ref, held)
+        if self.speed_ref != self.speed_ref:
+            self.speed_ref = speed
+        if phase == TRACTION:
+            mode = "optimal"
+            self.speed_ref = speed
+            raw = optimal_torque(self.ccal, self.r_d, speed)
+            raw = min(max(raw, rp.torque_min), rp.torque_max)
+        elif phase == RETRACTION and rp.retraction_mode == "torque":
+            mode = "constant_torque"
+            self.speed_ref = speed
+            raw = rp.retraction_torque
+        else:
+            if phase == RETRACTION:
+                mode, target = "reel_in_speed", rp.retraction_speed
+            elif phase == TRANSITION:
+                mode, target = "transition_speed", rp.transition_speed
+            else:  # safe, done: hold the line
+                mode, target = ("hold" if phase in (SAFE, DONE) else phase), 0.0
+            step = rp.acceleration * dt
+            self.speed_ref += min(max(target - self.speed_ref, -step), step)
+            raw = self.speed.torque(speed, self.speed_ref, force)
+            raw = min(max(raw, 0.0), rp.torque_max)
+        if self.torque == self.torque:
+            step = rp.torque_rate * dt
+            cmd = self.torque + min(max(raw - self.torque, -step), step)
+        else:
+            cmd = raw
+        return self._out(t, cmd, mode, self.speed_ref, raw)
+
+    def _out(self, t: float, torque: float, mode: str, speed_ref: float, raw: float):
+        self.torque = torque
+        out = ReelingOutput(t, torque, mode, speed_ref, raw)
+        self.last = out
+        return out

@@ -1,0 +1,198 @@
+"""In-process closed loop: simulator, estimator, supervisor with controllers, and reeling.
+
+The same parameters and the same core objects the ROS nodes use, stepped in one process at the
+control rate (``control.rate``, 100 Hz by default): each period the simulator advances with the
+commands computed in the previous period (as over a real network, one period of delay), the
+estimator fuses the new samples, the supervisor computes the steering and the reeling law the
+torque. Returns the time series and the per-cycle metrics (:mod:`kite_gu.core.metrics`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import control as ctl
+from .errors import SimulationEnded
+from .estimator import Estimator
+from .metrics import CycleMetrics, cycle_metrics
+from .params import InitialState, SystemParams
+from .reeling import Reeling
+from .simulator import Commands, Simulator
+
+PHASE_CODE = {name: i for i, name in enumerate(ctl.PHASES)}
+
+SERIES = (
+    ("t", "s", "time"),
+    ("phase", "-", "phase code: index into control.PHASES"),
+    ("theta", "rad", "true elevation"),
+    ("phi", "rad", "true azimuth"),
+    ("r", "m", "true line length (wing distance)"),
+    ("reel_speed", "m/s", "true reel-out speed of the main drum"),
+    ("force", "N", "true line force at the wing"),
+    ("motor_torque", "N m", "applied main motor torque (after limits; > 0 pulls in)"),
+    ("power", "W", "mechanical power at the drum T_m l_dot / r_d (> 0 generated)"),
+    ("delta", "m", "true steering delta"),
+    ("delta_ref", "m", "steering reference"),
+    ("torque_cmd", "N m", "torque reference"),
+    ("theta_est", "rad", "estimated elevation"),
+    ("phi_est", "rad", "estimated azimuth"),
+    ("theta_dot_est", "rad/s", "estimated elevation rate"),
+    ("gamma", "rad", "estimated velocity angle (eqn:Gamma)"),
+    ("gamma_r", "rad", "estimated regularized velocity angle (eqn:Gamma_reg)"),
+    ("gamma_ref", "rad", "reference of the active velocity angle loop (NaN if none)"),
+    ("phi_w_est", "rad", "estimated wind direction"),
+    ("phi_w", "rad", "true wind direction at the wing"),
+    ("wind_speed", "m/s", "true horizontal wind speed at the wing"),
+    ("wind_speed_est", "m/s", "estimated wind speed at the wing (anemometer)"),
+    ("apparent_wind", "m/s", "true apparent wind speed"),
+    ("theta_ref", "rad", "elevation reference"),
+    ("r_dot", "m/s", "true rate of the wing distance r (> 0 reeling out)"),
+    (
+        "wind_radial",
+        "m/s",
+        "true wind at the wing along the line, W^r = W . e_r (eqn:CWTFmodel)",
+    ),
+    ("tangential_speed", "m/s", "true wing speed across the line r hypot(th_dot, cos(th) ph_dot)"),
+    ("c_l", "-", "true lift coefficient C_L"),
+    ("e_eq", "-", "true equivalent efficiency E_eq = C_L / C_D,eq"),
+)
+
+
+@dataclass
+class RunResult:
+    """Time series (one sample per control period), per-cycle metrics and how the run ended."""
+
+    params: SystemParams
+    series: dict[str, np.ndarray]
+    cycles: list[CycleMetrics]
+    ended: str
+    """'cycles' (all cycles flown), 'duration' (time limit) or the simulator's end reason"""
+    t_end: float
+    design: ctl.ElevationDesign
+    info: dict = field(default_factory=dict)
+
+    @property
+    def crashed(self) -> bool:
+        return self.ended not in ("cycles", "duration")
+
+    def phase_names(self) -> np.ndarray:
+        return np.asarray(ctl.PHASES, dtype=object)[self.series["phase"].astype(int)]
+
+
+def run(
+    params: SystemParams | None = None,
+    duration: float = 600.0,
+    seed: int | None = None,
+    design: ctl.ElevationDesign | None = None,
+    stop_when_done: bool = True,
+    initial: InitialState | None = None,
+    phase: str = ctl.TRACTION,
+) -> RunResult:
+    """Fly power cycles until ``control.supervisor.cycles`` are done, ``duration`` [s] has
+    passed or the simulation ends (crash, ...).
+
+    ``initial`` replaces ``sim.initial`` and ``phase`` is the supervisor's first phase (for
+    example ``"retraction"`` to start at the border with the line reeling in; the wing is then on
+    the left side)."""
+    params = params or SystemParams()
+    if not (duration > 0.0 and math.isfinite(duration)):
+        raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
+    dt = 1.0 / params.control.rate
+    n_max = int(math.ceil(duration / dt - 1e-9))
+    sim = Simulator(params, seed=seed)
+    est = Estimator(params.estimator)
+    if initial is not None:
+        sim.reset(initial)
+    sup = ctl.Supervisor(params, design)
+    if phase not in ctl.PHASES:
+        raise ValueError(f"phase must be one of {ctl.PHASES}, got {phase!r}")
+    sup.reset(phase)
+    reel = Reeling(params)
+    r_d = params.main_drum.radius
+    theta_ref = params.control.theta_ref
+
+    names = [s[0] for s in SERIES]
+    buf = np.full((n_max, len(names)), np.nan)
+    col = {n: i for i, n in enumerate(names)}
+
+    cmd = Commands(0.0, reel.rp.torque_min)
+    speed = force = math.nan
+    ended = "duration"
+    k = 0
+    done_code = PHASE_CODE[ctl.DONE]
+    pc = PHASE_CODE
+    for k in range(n_max):
+        try:
+            tr, meas = sim.step(cmd, dt)
+        except SimulationEnded as exc:
+            ended = exc.reason
+            break
+        t = tr.t
+        if meas.drums is not None:
+            speed = meas.drums.speeds[0]
+        if meas.load_cell is not None:
+            force = meas.load_cell.force
+        e = est.update(t, meas, sup.phase == ctl.TRACTION)
+        out = sup.update(t, e)
+        ro = reel.update(t, out.phase, speed, force)
+        cmd = Commands(out.delta_ref, ro.torque)
+        w = tr.wind_at_kite
+        row = buf[k]
+        row[0] = t
+        row[1] = pc[out.phase]
+        row[2] = tr.theta
+        row[3] = tr.phi
+        row[4] = tr.r
+        row[5] = tr.reel_speed
+        row[6] = tr.line_force
+        row[7] = tr.motor_torque
+        row[8] = tr.motor_torque * tr.reel_speed / r_d
+        row[9] = tr.delta
+        row[10] = out.delta_ref
+        row[11] = ro.torque
+        row[12] = e.theta
+        row[13] = e.phi
+        row[14] = e.theta_dot
+        row[15] = e.gamma
+        row[16] = e.gamma_r
+        row[17] = out.gamma_ref
+        row[18] = e.phi_w
+        row[19] = math.atan2(w[1], w[0])
+        row[20] = math.hypot(w[0], w[1])
+        row[21] = e.wind_speed_anemometer
+        row[22] = tr.apparent_wind
+        row[23] = theta_ref
+        row[24] = tr.r_dot
+        ct = math.cos(tr.theta)
+        row[25] = (
+            w[0] * ct * math.cos(tr.phi) + w[1] * ct * math.sin(tr.phi) + w[2] * math.sin(tr.theta)
+        )
+        row[26] = tr.r * math.hypot(tr.theta_dot, ct * tr.phi_dot)
+        row[27] = tr.c_l
+        row[28] = tr.c_l / tr.c_d_eq if tr.c_d_eq > 0.0 else math.nan
+        if stop_when_done and row[1] == done_code:
+            ended = "cycles"
+            k += 1
+            break
+    else:
+        k = n_max
+    if ended not in ("cycles", "duration"):
+        pass  # k rows were filled before the failing step
+    series = {n: buf[:k, i].copy() for n, i in col.items()}
+    phases = np.asarray(ctl.PHASES, dtype=object)[series["phase"].astype(int)] if k else []
+    cycles = cycle_metrics(
+        series["t"],
+        np.asarray(phases),
+        series["theta"],
+        series["phi"],
+        series["r"],
+        series["force"],
+        series["power"],
+        series["theta_ref"],
+        series["phi_w"],
+    )
+    t_end = float(series["t"][-1]) if k else 0.0
+    return RunResult(params, series, cycles, ended, t_end, sup.design)
