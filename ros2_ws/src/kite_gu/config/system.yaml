@@ -41,6 +41,11 @@ sim:
   seed: 0
   min_tether_length: 2.0
   max_elevation: 1.5
+  mode: lockstep
+  lockstep_deadline: 1.0
+  realtime_factor: 1.0
+  startup_timeout: 20.0
+  duration: 0.0
   initial: {theta: 0.5, phi: 0.0, r: 50.0, theta_dot: 0.0, phi_dot: 0.0, r_dot: 0.0, delta: 0.0}
 estimator: {angle_jerk_psd: 2.0, angle_noise_std: 0.0035, angle_rate_init_std: 1.0, angle_accel_init_std: 1.0,
   length_jerk_psd: 5.0, length_noise_std: 0.002, speed_noise_std: 0.02, length_rate_init_std: 2.0, length_accel_init_std: 2.0,
@@ -72,6 +77,6 @@ control:
     design_length: 150.0
     max_steering: 1.0
   supervisor: {max_length: 150.0, min_length: 50.0, cycles: 3, min_elevation: 0.15, recovery_margin: 0.1,
-    max_elevation: 1.35, max_line_force: 2500.0, estimate_timeout: 0.5}
+    max_elevation: 1.35, overfly_azimuth: 2.2, overfly_stop_azimuth: 2.5, max_line_force: 2500.0, estimate_timeout: 0.5}
   reeling: {traction_coefficient: 0.0, torque_min: 20.0, torque_max: 400.0, retraction_mode: speed, retraction_speed: -2.5,
     transition_speed: -1.0, retraction_torque: 30.0, speed_gain: 400.0, acceleration: 1.0, torque_rate: 400.0}

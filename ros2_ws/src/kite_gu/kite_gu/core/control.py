@@ -162,8 +162,11 @@ def design_elevation(params: SystemParams) -> ElevationDesign:
     note = ""
     lengths: tuple[float, ...] = ()
     deltas: tuple[float, ...] = ()
-    need_ff = rp.feedforward == "equilibrium" or rp.velocity_angle_feedforward == "equilibrium"
-    if need_ff:
+    elevation = rp.controller == "elevation"
+    need_ff = (elevation and rp.feedforward == "equilibrium") or (
+        not elevation and rp.velocity_angle_feedforward == "equilibrium"
+    )
+    if need_ff or (elevation and rp.gain_source == "lq"):
         grid = np.linspace(sup.min_length, sup.max_length, 5)
         ls, ds = [], []
         for r in grid:
@@ -185,7 +188,7 @@ def design_elevation(params: SystemParams) -> ElevationDesign:
                     "feedforward: none or a slower design_reel_speed"
                 )
             lengths, deltas = tuple(ls), tuple(ds)
-    if rp.gain_source == "lq":
+    if elevation and rp.gain_source == "lq":
         c_theta = _measured_c_theta(params)
         k = robust.lq_design_at(c.theta_ref, rp.design_length, rp.design_reel_speed, c_theta)
         k1, k2 = float(k[0]), float(k[1])
@@ -239,6 +242,8 @@ class ControlOutput:
     side: float
     cycle: int
     feedforward: float
+    reel_in_scale: float = 1.0
+    """fraction of the set reel-in speed the reeling may use (< 1 while the wing overflies)"""
 
 
 class Supervisor:
@@ -274,6 +279,7 @@ class Supervisor:
         self.launch = False
         self.recover = 0  # +1 low, -1 high, 0 none
         self._invalid_since = math.nan
+        self._reel_in_scale = 1.0
         self._resume = phase
         self._started = False
         self.last: ControlOutput | None = None
@@ -303,6 +309,11 @@ class Supervisor:
             return self._out(t, MODE_NEUTRAL, 0.0, math.nan, math.nan, math.nan, math.nan, 0.0)
 
         phi_rel = wrap(est.phi - est.phi_w)
+        # Overfly protection: reeling in faster than the wind allows pushes the wing upwind
+        # past the GU; beyond overfly_azimuth the reel-in slows, down to zero at the stop angle.
+        a0, a1 = sup.overfly_azimuth, sup.overfly_stop_azimuth
+        past = self.side * phi_rel
+        self._reel_in_scale = min(1.0, max(0.0, (a1 - past) / (a1 - a0)))
         if not self._started:
             self._started = True
             self.phase_start = t
@@ -373,6 +384,7 @@ class Supervisor:
             self.side,
             self.cycle,
             ff,
+            self._reel_in_scale,
         )
         self.last = out
         return out
@@ -415,7 +427,7 @@ class Supervisor:
             g_ref = bearing(est.theta, est.phi, self.c.supervisor.min_elevation, est.phi_w)
             mode = MODE_RECOVER_HIGH
         e = wrap(g_ref - est.gamma)
-        delta = self._sat(tp.gain * e, tp.delta_max)
+        delta = self._sat(tp.launch_gain * e, tp.delta_max)
         return self._out(t, mode, delta, g_ref, e, math.nan, math.nan, 0.0)
 
     def _velocity_angle(self, t: float, est: Estimate, phi_rel: float) -> ControlOutput:

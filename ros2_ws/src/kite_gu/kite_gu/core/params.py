@@ -435,6 +435,32 @@ class SimParams:
         math.pi / 2,
         hi_open=True,
     )
+    mode: str = choice(
+        "lockstep",
+        ("lockstep", "realtime"),
+        "sim_node time: lockstep (wait for the commands of each step) or real time",
+    )
+    lockstep_deadline: float = param(
+        1.0,
+        "s",
+        "wall-clock wait for the commands of a step before going on with the last ones",
+        0.0,
+        lo_open=True,
+        source="chosen: far above the 0.3 ms round trip, below a stuck node's patience",
+    )
+    realtime_factor: float = param(
+        1.0, "-", "real-time mode: sim seconds per wall second", 0.01, 100.0
+    )
+    startup_timeout: float = param(
+        20.0,
+        "s",
+        "sim_node waits this long (wall) for its command publishers before starting anyway",
+        0.0,
+        source="discovery can take about 3 s (docs/interfaces.md)",
+    )
+    duration: float = param(
+        0.0, "s", "sim time after which sim_node stops stepping (0: no limit)", 0.0
+    )
     initial: InitialState = sub(InitialState)
 
 
@@ -681,6 +707,23 @@ class SupervisorParams:
         "above this elevation the wing is steered down (towards the wind direction)",
         0.5,
         math.pi / 2,
+        source=_TUNED,
+    )
+    overfly_azimuth: float = param(
+        2.2,
+        "rad",
+        "in retraction, beyond this angle from the wind (the wing upwind of the GU) the reel-in "
+        "slows down",
+        math.pi / 2,
+        math.pi,
+        source=_TUNED,
+    )
+    overfly_stop_azimuth: float = param(
+        2.5,
+        "rad",
+        "... and stops at this angle (reeling in faster than the wind allows, docs/control.md)",
+        math.pi / 2,
+        math.pi,
         source=_TUNED,
     )
     max_line_force: float = param(
@@ -1111,6 +1154,11 @@ def _retraction_rules(c: RetractionParams, path: str) -> None:
 
 
 def _supervisor_rules(c: SupervisorParams, path: str) -> None:
+    if not c.overfly_azimuth < c.overfly_stop_azimuth:
+        raise ConfigError(
+            f"{path}overfly_azimuth: {c.overfly_azimuth} rad must be below overfly_stop_azimuth "
+            f"{c.overfly_stop_azimuth} rad"
+        )
     if not c.min_length < c.max_length:
         raise ConfigError(
             f"{path}min_length: {c.min_length} m must be below max_length {c.max_length} m"

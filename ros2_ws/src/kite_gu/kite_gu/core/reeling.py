@@ -84,10 +84,13 @@ class Reeling:
         self.t = math.nan
         self.last: ReelingOutput | None = None
 
-    def update(self, t: float, phase: str, speed: float, force: float) -> ReelingOutput:
+    def update(
+        self, t: float, phase: str, speed: float, force: float, reel_in_scale: float = 1.0
+    ) -> ReelingOutput:
         """Torque command at time ``t`` [s] for the ``phase`` and the measured reel-out
-        ``speed`` [m/s] and line ``force`` [N]. Non-finite measurements hold the last command
-        (the drum is never handed a NaN)."""
+        ``speed`` [m/s] and line ``force`` [N]; ``reel_in_scale`` (0-1, from the supervisor's
+        overfly protection) scales the retraction speed. Non-finite measurements hold the last
+        command (the drum is never handed a NaN)."""
         rp = self.rp
         dt = 0.0 if self.t != self.t else max(0.0, t - self.t)
         self.t = t
@@ -107,7 +110,8 @@ class Reeling:
             raw = rp.retraction_torque
         else:
             if phase == RETRACTION:
-                mode, target = "reel_in_speed", rp.retraction_speed
+                scale = min(1.0, max(0.0, reel_in_scale)) if reel_in_scale == reel_in_scale else 1.0
+                mode, target = "reel_in_speed", rp.retraction_speed * scale
             elif phase == TRANSITION:
                 mode, target = "transition_speed", rp.transition_speed
             else:  # safe, done: hold the line

@@ -137,7 +137,7 @@ def run(
             force = meas.load_cell.force
         e = est.update(t, meas, sup.phase == ctl.TRACTION)
         out = sup.update(t, e)
-        ro = reel.update(t, out.phase, speed, force)
+        ro = reel.update(t, out.phase, speed, force, out.reel_in_scale)
         cmd = Commands(out.delta_ref, ro.torque)
         w = tr.wind_at_kite
         row = buf[k]

@@ -1,0 +1,1378 @@
+"""Reproduce the simulation results of the paper (``sec:results``) with the in-process loop.
+
+Runs, in parallel processes, the experiments below with :func:`kite_gu.core.runner.run` and
+writes ``claims.json`` (one entry per claim of the paper: the paper's statement and value, the
+measured values, the criterion and whether it ``holds``, computed from the measurements), CSV
+files of the data behind each claim and PNG figures in the style of the paper's:
+
+1. ``sec:results`` scenario (``W0 = 5 m/s``, reel-in 2.5 m/s, ``r`` 150 -> 50 m,
+   ``theta_ref = 1 rad``): consecutive power cycles with each retraction controller;
+   ``fig:PHTH_PwrCycle``.
+2. ``fig:TrackErr_PwrCycles``: mean retraction tracking error versus the reel-in speed and
+   versus the wind speed, both controllers, one cycle per point.
+3. The traction force model ``eqn:CWTFmodel`` (``ssec:Retr_Reeling``) fitted to the traction
+   phases of the scenario, beside the simulator's own ``C_L`` and ``E_eq``;
+   ``fig:Exp_PwrCycle_wCWTF``.
+4. Power cycles in turbulent wind over many seeds.
+5. Invalid settings refused with :class:`~kite_gu.core.errors.ConfigError`.
+
+Run as ``python -m kite_gu.apps.reproduce --out DIR [--quick] [--jobs N]`` or
+``scripts/reproduce_paper.sh --out DIR``. Exit code 0 whether or not the claims hold (they are
+results); non-zero only when something failed to run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import csv
+import json
+import math
+import os
+import sys
+import time
+import traceback
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kite_gu.core import control as ctl
+from kite_gu.core import laws, runner
+from kite_gu.core.equilibrium import max_reel_in_speed
+from kite_gu.core.errors import ConfigError
+from kite_gu.core.metrics import CycleMetrics
+from kite_gu.core.params import SystemParams, load_params, replace_path
+
+CONTROLLERS = ("elevation", "velocity_angle")
+CONTROLLER_LABEL = {
+    "elevation": "elevation (state feedback, eqn:K_statefeedback)",
+    "velocity_angle": "regularized velocity angle (eqn:VelocityAngleCtrlLaw)",
+}
+
+# Paper values (sec:results, ssec:Retr_Reeling, fig:Exp_PwrCycle_wCWTF).
+PAPER_WIND_SPEED = 5.0  # W0 [m/s]
+PAPER_REEL_IN_SPEED = 2.5  # [m/s]
+PAPER_SWITCH_TO_RETRACTION = 73.0  # [s], "Around 73 s, the controller switches ..."
+PAPER_SWITCH_TO_TRACTION = 138.0  # [s], "Around 138 s, the controller switches ..."
+PAPER_C_L = 0.8
+PAPER_E_EQ = (3.2, 3.7)
+
+# Criteria (stated in each claim).
+TRACKING_LIMIT = 0.2  # [rad] mean |theta_ref - theta| over a retraction
+TIMING_TOLERANCE = 10.0  # [s] phase switch times beside the paper's
+FORCE_RATIO_LIMIT = 0.5  # mean retraction force / mean traction force
+FIT_TOLERANCE = 0.2  # relative, fitted C_L and E_eq versus the simulator's means
+HELD_OUT_TOLERANCE = 0.1  # relative, mean model force vs measured on held-out traction data
+PAPER_FIT_TOLERANCE = 0.2  # relative, fitted values versus the paper's
+TURBULENCE_INTENSITY = 0.1  # relative std of each turbulence component (WindParams)
+THETA_REF_CHECK = 1.0  # [rad] elevation of the maximum-reel-in-speed check
+R_CHECK = 150.0  # [m] line length of the maximum-reel-in-speed check
+
+CLAIM_IDS = tuple(
+    [
+        f"scenario.{c}.{k}"
+        for c in CONTROLLERS
+        for k in (
+            "cycles_complete",
+            "theta_tracking",
+            "phi_past_border",
+            "net_energy_positive",
+            "retraction_force_ratio",
+            "phase_timing",
+        )
+    ]
+    + [
+        "scenario.elevation_tracks_better",
+        "tracking.reel_speed",
+        "tracking.reel_speed.feasible",
+        "tracking.wind_speed",
+        "tracking.wind_speed.feasible",
+        "loyd.force_model_fit",
+        "loyd.c_l",
+        "loyd.e_eq",
+        "loyd.paper_values",
+        "turbulence.elevation",
+        "turbulence.velocity_angle",
+        "bad_input.min_length",
+        "bad_input.k_sf_sign",
+        "bad_input.gamma_limits",
+    ]
+)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What to run: cycles of the scenario, sweep points [m/s], turbulence seeds."""
+
+    scenario_cycles: int
+    reel_speeds: tuple[float, ...]
+    wind_speeds: tuple[float, ...]
+    seeds: tuple[int, ...]
+    turbulence_cycles: int
+
+
+FULL = Plan(
+    scenario_cycles=3,
+    reel_speeds=tuple(round(0.5 * k, 2) for k in range(1, 9)),  # 0.5 .. 4.0
+    wind_speeds=tuple(float(w) for w in range(3, 9)),  # 3 .. 8
+    seeds=tuple(range(1, 21)),
+    turbulence_cycles=3,
+)
+QUICK = Plan(
+    scenario_cycles=1,
+    reel_speeds=(0.5, 2.5, 4.0),
+    wind_speeds=(3.0, 5.0, 8.0),
+    seeds=(1, 2, 3),
+    turbulence_cycles=1,
+)
+
+
+# --------------------------------------------------------------------------------------------
+# Runs (executed in worker processes)
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Task:
+    """One unit of work: a closed-loop run or a maximum-reel-in-speed search.
+
+    ``key`` identifies the result: ``("scenario", controller)``, ``("reel", controller, v)``,
+    ``("wind", controller, W)``, ``("turbulence", controller, seed)`` or ``("vmax", W)``.
+    ``cost`` is the expected simulated time [s], used only for the progress estimate.
+    """
+
+    key: tuple
+    overrides: tuple[tuple[str, Any], ...] = ()
+    keep_series: bool = False
+    cost: float = 100.0
+
+    def label(self) -> str:
+        kind = self.key[0]
+        if kind == "vmax":
+            return f"max reel-in speed at W0={self.key[1]:g} m/s"
+        if kind == "scenario":
+            return f"scenario {self.key[1]}"
+        if kind == "reel":
+            return f"reel-in {self.key[2]:g} m/s {self.key[1]}"
+        if kind == "wind":
+            return f"wind {self.key[2]:g} m/s {self.key[1]}"
+        return f"turbulence seed {self.key[2]} {self.key[1]}"
+
+
+def build_params(overrides: Iterable[tuple[str, Any]]) -> SystemParams:
+    """Default parameters with ``overrides`` (dotted path, value) applied in order."""
+    p = SystemParams()
+    for path, value in overrides:
+        p = replace_path(p, path, value)
+    return p
+
+
+def run_duration(params: SystemParams) -> float:
+    """Time limit [s] of a run: generous for the configured cycles and reel-in speed."""
+    c = params.control
+    cycles = max(c.supervisor.cycles, 1)
+    reel_in = max(abs(c.reeling.retraction_speed), 0.1)
+    span = c.supervisor.max_length - c.supervisor.min_length
+    return 200.0 + cycles * (150.0 + span / reel_in)
+
+
+def fly(overrides: Sequence[tuple[str, Any]], keep_series: bool = False) -> dict:
+    """Run the closed loop with ``overrides``; on a design point without equilibrium
+    (:class:`ConfigError` from the elevation controller design) fly again with
+    ``control.retraction.feedforward = 'none'`` and record it.
+
+    Returns
+    -------
+    dict
+        ``ended``, ``crashed``, ``t_end``, ``cycles`` (list of :class:`CycleMetrics`),
+        ``requested_cycles``, ``feedforward``, ``notes``, ``end_phase``, ``slack_samples``
+        (samples with line force <= 0), ``min_force`` [N], ``side`` (+1 left, -1 right, NaN
+        if unknown) and ``series`` (if ``keep_series``).
+    """
+    params = build_params(overrides)
+    notes: list[str] = []
+    feedforward = params.control.retraction.feedforward
+    try:
+        res = runner.run(params, duration=run_duration(params))
+    except ConfigError as exc:
+        if feedforward == "none":
+            raise
+        notes.append(f"design point refused ({exc}); flown with feedforward 'none'")
+        params = replace_path(params, "control.retraction.feedforward", "none")
+        feedforward = "none"
+        res = runner.run(params, duration=run_duration(params))
+    if res.design.note and "no equilibrium" in res.design.note:
+        notes.append(f"design: {res.design.note.strip()}")
+    s = res.series
+    force = s["force"]
+    phases = res.phase_names()
+    side_cfg = params.control.retraction.side
+    side = {"left": 1.0, "right": -1.0}.get(side_cfg, math.nan)
+    out = {
+        "ended": res.ended,
+        "crashed": res.crashed,
+        "t_end": res.t_end,
+        "cycles": res.cycles,
+        "requested_cycles": params.control.supervisor.cycles,
+        "feedforward": feedforward,
+        "notes": notes,
+        "end_phase": str(phases[-1]) if len(phases) else "",
+        "slack_samples": int(np.count_nonzero(~(force > 0.0))),
+        "min_force": float(np.min(force)) if force.size else math.nan,
+        "side": side,
+    }
+    if keep_series:
+        out["series"] = s
+    return out
+
+
+def execute(task: Task) -> dict:
+    """Run one :class:`Task` (in a worker process); exceptions come back as ``error``."""
+    t0 = time.perf_counter()
+    try:
+        if task.key[0] == "vmax":
+            p = build_params(task.overrides)
+            v = max_reel_in_speed(p, theta=THETA_REF_CHECK, r=R_CHECK, wind_speed=task.key[1])
+            out: dict = {"value": v}
+        else:
+            out = fly(task.overrides, task.keep_series)
+    except Exception:  # reported by the parent, which then exits non-zero
+        out = {"error": traceback.format_exc()}
+    out["wall"] = time.perf_counter() - t0
+    return out
+
+
+def _run_overrides(controller: str, cycles: int, **extra: Any) -> tuple[tuple[str, Any], ...]:
+    ov: list[tuple[str, Any]] = [
+        ("control.retraction.controller", controller),
+        ("control.supervisor.cycles", cycles),
+    ]
+    if "reel_speed" in extra:
+        v = extra["reel_speed"]
+        ov += [
+            ("control.reeling.retraction_speed", -v),
+            ("control.retraction.design_reel_speed", -v),
+        ]
+    if "wind_speed" in extra:
+        w = extra["wind_speed"]
+        ov += [("wind.speed", w), ("control.retraction.design_wind_speed", w)]
+    if "seed" in extra:
+        ov += [
+            ("wind.turbulence_intensity", TURBULENCE_INTENSITY),
+            ("sim.seed", extra["seed"]),
+        ]
+    return tuple(ov)
+
+
+def make_tasks(plan: Plan) -> list[Task]:
+    """All tasks of a plan, longest first (better packing on few cores)."""
+    tasks: list[Task] = []
+    for c in CONTROLLERS:
+        tasks.append(
+            Task(
+                ("scenario", c),
+                _run_overrides(c, plan.scenario_cycles),
+                True,
+                145.0 * plan.scenario_cycles,
+            )
+        )
+        for v in plan.reel_speeds:
+            tasks.append(
+                Task(("reel", c, v), _run_overrides(c, 1, reel_speed=v), False, 120.0 + 70.0 / v)
+            )
+        for w in plan.wind_speeds:
+            tasks.append(Task(("wind", c, w), _run_overrides(c, 1, wind_speed=w), False, 140.0))
+        for seed in plan.seeds:
+            tasks.append(
+                Task(
+                    ("turbulence", c, seed),
+                    _run_overrides(c, plan.turbulence_cycles, seed=seed),
+                    False,
+                    145.0 * plan.turbulence_cycles,
+                )
+            )
+    for w in sorted(set(plan.wind_speeds) | {PAPER_WIND_SPEED}):
+        tasks.append(Task(("vmax", w), (), False, 40.0))
+    tasks.sort(key=lambda t: -t.cost)
+    return tasks
+
+
+def run_tasks(tasks: list[Task], jobs: int, log: Callable[[str], None]) -> dict[tuple, dict]:
+    """Execute ``tasks`` on ``jobs`` processes (in this process if 1), logging progress."""
+    total_cost = sum(t.cost for t in tasks)
+    done_cost = 0.0
+    results: dict[tuple, dict] = {}
+    t0 = time.perf_counter()
+
+    def progress(task: Task, res: dict) -> None:
+        nonlocal done_cost
+        done_cost += task.cost
+        results[task.key] = res
+        elapsed = time.perf_counter() - t0
+        left = elapsed * (total_cost - done_cost) / done_cost if done_cost > 0 else math.nan
+        status = "ERROR" if "error" in res else res.get("ended", "ok")
+        log(
+            f"{len(results)}/{len(tasks)} done, elapsed {elapsed:.0f} s, "
+            f"~{left:.0f} s left  ({task.label()}: {status}, {res['wall']:.1f} s)"
+        )
+
+    if jobs <= 1:
+        for task in tasks:
+            progress(task, execute(task))
+        return results
+    with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures = {pool.submit(execute, task): task for task in tasks}
+        for fut in cf.as_completed(futures):
+            progress(futures[fut], fut.result())
+    return results
+
+
+# --------------------------------------------------------------------------------------------
+# Claims
+# --------------------------------------------------------------------------------------------
+
+
+def claim(
+    cid: str,
+    label: str,
+    statement: str,
+    paper_value: Any,
+    criterion: str,
+    measured: Any,
+    holds: bool,
+    summary: str,
+    note: str = "",
+) -> dict:
+    """One ``claims.json`` entry; ``holds`` must have been computed from ``measured``."""
+    return {
+        "id": cid,
+        "paper_label": label,
+        "statement": statement,
+        "paper_value": paper_value,
+        "criterion": criterion,
+        "measured": measured,
+        "holds": bool(holds),
+        "summary": summary,
+        "note": note,
+    }
+
+
+def _fmt(values: Iterable[float], fmt: str = "{:.3f}") -> str:
+    return ", ".join("nan" if v != v else fmt.format(v) for v in values)
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return np.remainder(a + math.pi, 2.0 * math.pi) - math.pi
+
+
+def _phase_mask(series: dict, name: str, c: CycleMetrics) -> np.ndarray:
+    t = series["t"]
+    in_cycle = (t >= c.start) & (t < c.end) if c.complete else (t >= c.start)
+    return in_cycle & (series["phase"] == runner.PHASE_CODE[name])
+
+
+def border_excursion(series: dict, cycles: list[CycleMetrics], side: float) -> list[float]:
+    """Per cycle, ``max side (phi - phi_W)`` over the retraction samples [rad] (true angles).
+
+    With an unknown configured side (``'nearest'``) the side of each retraction is the sign of
+    its mean ``phi - phi_W``.
+    """
+    out = []
+    rel = _wrap(series["phi"] - series["phi_w"])
+    for c in cycles:
+        m = _phase_mask(series, ctl.RETRACTION, c)
+        if not m.any():
+            out.append(math.nan)
+            continue
+        s = side if side == side else (1.0 if np.mean(rel[m]) >= 0.0 else -1.0)
+        out.append(float(np.max(s * rel[m])))
+    return out
+
+
+def scenario_claims(results: dict, plan: Plan) -> list[dict]:
+    """Claims of the ``sec:results`` scenario, per controller, and the comparison."""
+    out = []
+    n_req = plan.scenario_cycles
+    mean_err = {}
+    for c in CONTROLLERS:
+        r = results[("scenario", c)]
+        cyc: list[CycleMetrics] = r["cycles"]
+        complete = [x for x in cyc if x.complete]
+        all_done = r["ended"] == "cycles" and len(complete) == n_req == len(cyc)
+        name = CONTROLLER_LABEL[c]
+        pre = f"scenario.{c}"
+        out.append(
+            claim(
+                f"{pre}.cycles_complete",
+                "sec:results",
+                f"{n_req} consecutive power cycles fly without a crash ({name})",
+                f"{n_req} cycles",
+                "run ended because all cycles were flown (not a crash or the time limit), every "
+                "cycle has a retraction phase",
+                {
+                    "ended": r["ended"],
+                    "complete_cycles": len(complete),
+                    "requested_cycles": n_req,
+                    "t_end_s": r["t_end"],
+                },
+                all_done,
+                f"{len(complete)}/{n_req} complete, ended '{r['ended']}'",
+            )
+        )
+        errs = [x.retraction_tracking_error for x in cyc]
+        mean_err[c] = float(np.mean(errs)) if errs else math.nan
+        ok = len(errs) == n_req and all(e < TRACKING_LIMIT for e in errs)
+        out.append(
+            claim(
+                f"{pre}.theta_tracking",
+                "fig:PHTH_PwrCycle",
+                f"during retraction theta tracks theta_ref = 1 rad ({name})",
+                "theta_ref = 1 rad tracked",
+                f"mean |theta_ref - theta| over each retraction below {TRACKING_LIMIT} rad",
+                {"mean_abs_error_rad": errs},
+                ok,
+                f"mean |err| per cycle {_fmt(errs)} rad",
+            )
+        )
+        exc = border_excursion(r["series"], cyc, r["side"])
+        ok = len(exc) == n_req and all(e > 0.5 * math.pi for e in exc)
+        out.append(
+            claim(
+                f"{pre}.phi_past_border",
+                "sec:results",
+                "phi becomes slightly larger than pi/2 due to the reel-in speed: the wing "
+                f"surpasses the GU against the wind ({name})",
+                "max (phi - phi_W) slightly > pi/2",
+                "max side*(phi - phi_W) over each retraction > pi/2 (true angles)",
+                {"max_side_phi_rel_rad": exc, "pi_over_2": 0.5 * math.pi},
+                ok,
+                f"max side*(phi-phi_W) {_fmt(exc)} rad (pi/2 = 1.571)",
+            )
+        )
+        net = [x.net_energy for x in cyc]
+        ok = len(net) == n_req and all(e > 0.0 for e in net) and all_done
+        out.append(
+            claim(
+                f"{pre}.net_energy_positive",
+                "sec:results",
+                f"the power cycles give a positive net energy output ({name})",
+                "net energy > 0",
+                "net mechanical energy at the drum > 0 in every cycle (and all cycles complete)",
+                {
+                    "net_energy_J": net,
+                    "traction_energy_J": [x.traction_energy for x in cyc],
+                    "retraction_energy_J": [x.retraction_energy for x in cyc],
+                },
+                ok,
+                f"net {_fmt([e * 1e-3 for e in net], '{:.1f}')} kJ",
+            )
+        )
+        ratio = [
+            x.retraction_mean_force / x.traction_mean_force
+            if x.traction_mean_force > 0
+            else math.nan
+            for x in cyc
+        ]
+        ok = len(ratio) == n_req and all(q <= FORCE_RATIO_LIMIT for q in ratio)
+        out.append(
+            claim(
+                f"{pre}.retraction_force_ratio",
+                "sec:results",
+                f"a significant drop in traction force during the retraction phase ({name})",
+                "significant drop (checked as: at most half)",
+                f"mean retraction force / mean traction force <= {FORCE_RATIO_LIMIT} per cycle",
+                {
+                    "ratio": ratio,
+                    "traction_mean_force_N": [x.traction_mean_force for x in cyc],
+                    "retraction_mean_force_N": [x.retraction_mean_force for x in cyc],
+                },
+                ok,
+                f"ratio per cycle {_fmt(ratio, '{:.2f}')}",
+                "" if ok else "not tuned: reported as measured",
+            )
+        )
+        if cyc:
+            c1 = cyc[0]
+            t_out, t_re, t_back = c1.traction_end_time, c1.retraction_start_time, c1.end
+        else:
+            t_out = t_re = t_back = math.nan
+        ok = (
+            bool(cyc)
+            and cyc[0].complete
+            and abs(t_out - PAPER_SWITCH_TO_RETRACTION) <= TIMING_TOLERANCE
+            and abs(t_back - PAPER_SWITCH_TO_TRACTION) <= TIMING_TOLERANCE
+        )
+        out.append(
+            claim(
+                f"{pre}.phase_timing",
+                "sec:results, fig:PHTH_PwrCycle",
+                "around 73 s the controller switches from traction to retraction, around 138 s "
+                f"back to traction ({name})",
+                {
+                    "traction_to_retraction_s": PAPER_SWITCH_TO_RETRACTION,
+                    "retraction_to_traction_s": PAPER_SWITCH_TO_TRACTION,
+                },
+                f"first cycle: end of traction within {TIMING_TOLERANCE:g} s of 73 s and the "
+                f"return to traction within {TIMING_TOLERANCE:g} s of 138 s",
+                {
+                    "traction_end_s": t_out,
+                    "retraction_start_s": t_re,
+                    "back_to_traction_s": t_back,
+                    "transition_duration_s": cyc[0].transition_duration if cyc else math.nan,
+                },
+                ok,
+                f"traction end {t_out:.1f} s, retraction {t_re:.1f} s, back {t_back:.1f} s",
+                "the paper's simulation names one switch traction -> retraction at 73 s; here "
+                "a transition phase (flight to the border, line reeled in slowly) starts at the "
+                "end of traction (compared with 73 s) and the retraction law takes over at "
+                "retraction_start_s",
+            )
+        )
+    e_el, e_va = mean_err["elevation"], mean_err["velocity_angle"]
+    out.append(
+        claim(
+            "scenario.elevation_tracks_better",
+            "sec:results, fig:PHTH_PwrCycle",
+            "the tracking of theta_ref during retraction is better achieved by the state "
+            "feedback (elevation) controller",
+            "elevation error < velocity-angle error",
+            "mean over the scenario's cycles of the mean retraction |theta_ref - theta|: "
+            "elevation < velocity angle",
+            {"elevation_rad": e_el, "velocity_angle_rad": e_va},
+            e_el < e_va,
+            f"elevation {e_el:.3f} vs velocity angle {e_va:.3f} rad",
+        )
+    )
+    return out
+
+
+def sweep_rows(results: dict, kind: str, xs: Sequence[float], vmax: dict) -> list[dict]:
+    """Rows of a tracking-error sweep (``kind`` 'reel' or 'wind'), one per point and
+    controller; ``vmax`` maps the wind speed to the wing's maximum reel-in speed."""
+    rows = []
+    for x in xs:
+        wind = PAPER_WIND_SPEED if kind == "reel" else x
+        reel = x if kind == "reel" else PAPER_REEL_IN_SPEED
+        for c in CONTROLLERS:
+            r = results[(kind, c, x)]
+            cyc = r["cycles"]
+            c1 = cyc[0] if cyc else None
+            complete = r["ended"] == "cycles" and c1 is not None and c1.complete
+            notes = list(r["notes"])
+            end = ""
+            if r["crashed"]:
+                end = f"{r['ended']} in phase {r['end_phase']} at t={r['t_end']:.1f} s"
+            elif not complete:
+                end = f"incomplete: ended '{r['ended']}' in phase {r['end_phase']}"
+            if end:
+                notes.append(end)
+            rows.append(
+                {
+                    "x": x,
+                    "controller": c,
+                    "error": c1.retraction_tracking_error if c1 else math.nan,
+                    "ended": r["ended"],
+                    "crashed": r["crashed"],
+                    "complete": complete,
+                    "feedforward": r["feedforward"],
+                    "wind_speed": wind,
+                    "reel_in_speed": reel,
+                    "max_reel_in_speed": vmax[wind],
+                    "notes": "; ".join(notes),
+                    "end": end,
+                }
+            )
+    return rows
+
+
+def sweep_claims(rows: list[dict], kind: str) -> list[dict]:
+    """Point-by-point comparison of the controllers' errors over one sweep."""
+    by_x: dict[float, dict[str, dict]] = {}
+    for row in rows:
+        by_x.setdefault(row["x"], {})[row["controller"]] = row
+    unit = "m/s"
+    what = "reel-in speed" if kind == "reel" else "wind speed W0"
+    points = []
+    for x, d in by_x.items():
+        el, va = d["elevation"], d["velocity_angle"]
+        feasible = el["reel_in_speed"] <= el["max_reel_in_speed"]
+        reasons = []
+        for row in (el, va):
+            if not row["complete"]:
+                reasons.append(f"{row['controller']}: {row['end']}")
+        if not reasons and not el["error"] < va["error"]:
+            reasons.append(
+                f"elevation error {el['error']:.3f} >= velocity angle {va['error']:.3f} rad"
+            )
+        if not feasible:
+            reasons.append(
+                f"reel-in {el['reel_in_speed']:g} m/s is beyond this wing's maximum "
+                f"{el['max_reel_in_speed']:.2f} m/s at W0={el['wind_speed']:g} m/s "
+                f"(theta={THETA_REF_CHECK:g} rad, r={R_CHECK:g} m)"
+            )
+        passed = el["complete"] and va["complete"] and el["error"] < va["error"]
+        for row in (el, va):
+            if row["feedforward"] == "none":
+                reasons.append(
+                    f"{row['controller']} flown without feed-forward (no equilibrium at the "
+                    "design point)"
+                )
+        pt = {
+            "x": x,
+            "elevation_error": el["error"],
+            "velocity_angle_error": va["error"],
+            "passed": bool(passed),
+            "feasible": bool(feasible),
+            "reasons": reasons,
+        }
+        points.append(pt)
+    label = "fig:TrackErr_PwrCycles_Rdot" if kind == "reel" else "fig:TrackErr_PwrCycles_W0"
+    cond = f"W0 = {PAPER_WIND_SPEED:g} m/s" if kind == "reel" else "reel-in 2.5 m/s"
+    base = f"tracking.{'reel_speed' if kind == 'reel' else 'wind_speed'}"
+    feas = [p for p in points if p["feasible"]]
+    out = []
+    for cid, subset, scope in (
+        (base, points, "every point of the sweep"),
+        (
+            f"{base}.feasible",
+            feas,
+            "the points where the reel-in speed is within the wing's maximum (a static border "
+            "position exists at theta_ref, r = 150 m)",
+        ),
+    ):
+        n_pass = sum(p["passed"] for p in subset)
+        ok = bool(subset) and n_pass == len(subset)
+        fails = [
+            f"{p['x']:g} {unit}: " + "; ".join(p["reasons"]) for p in subset if not p["passed"]
+        ]
+        out.append(
+            claim(
+                cid,
+                label,
+                f"the state feedback (elevation) controller has a lower average theta tracking "
+                f"error than the velocity-angle controller over the {what} ({cond}, one "
+                "retraction per point)",
+                "dashed (state feedback) below solid (regularized velocity angle)",
+                f"elevation error < velocity-angle error, both cycles complete, at {scope}",
+                {"points": subset, "passed": n_pass, "total": len(subset)},
+                ok,
+                f"{n_pass}/{len(subset)} points",
+                "failures: " + " | ".join(fails) if fails else "",
+            )
+        )
+    return out
+
+
+def loyd_fit(series: dict, params: SystemParams) -> dict:
+    """Fit ``eqn:CWTFmodel`` to traction-phase samples of ``series``, as the paper did with
+    "a fraction of the data set" (``fig:Exp_PwrCycle_wCWTF``).
+
+    The traction samples are split in time into a first half (fit) and a second half (held
+    out). On the fit half: ``Ccal`` by least squares of ``F = Ccal (W^r - r_dot)^2``, ``E_eq``
+    by least squares of ``|v_tangential| = E_eq (W^r - r_dot)`` (Loyd's crosswind speed
+    ratio), ``C_L`` from both via :func:`kite_gu.core.laws.traction_coefficient`, and the
+    simulator's means of ``C_L`` and ``E_eq = C_L/C_D,eq`` over the same samples. On the held
+    out half: mean model force over mean measured force, per-sample ``R^2`` and the ratio of
+    the standard deviations (the model does not follow the speed changes along a
+    figure-eight, so it varies less).
+    """
+    idx = np.flatnonzero(series["phase"] == runner.PHASE_CODE[ctl.TRACTION])
+    half = idx.size // 2
+    u_all = series["wind_radial"] - series["r_dot"]
+    f_all, v_all = series["force"], series["tangential_speed"]
+
+    fi, ho = idx[:half], idx[half:]
+    u, f, v = u_all[fi], f_all[fi], v_all[fi]
+    x = u * u
+    ccal = float(np.sum(f * x) / np.sum(x * x))
+    e_fit = float(np.sum(v * u) / np.sum(u * u))
+    rho, area = params.environment.air_density, params.wing.area
+    c_l_fit = ccal / laws.traction_coefficient(rho, area, 1.0, e_fit)
+    c_l_sim = float(np.mean(series["c_l"][fi]))
+    e_sim = float(np.mean(series["e_eq"][fi]))
+    big = u > 1.0
+
+    def r2(meas: np.ndarray, model: np.ndarray) -> float:
+        return float(1.0 - np.sum((meas - model) ** 2) / np.sum((meas - np.mean(meas)) ** 2))
+
+    f_ho, model_ho = f_all[ho], ccal * u_all[ho] ** 2
+    return {
+        "fit_samples": int(fi.size),
+        "fit_window_s": [float(series["t"][fi[0]]), float(series["t"][fi[-1]])],
+        "held_out_samples": int(ho.size),
+        "held_out_window_s": [float(series["t"][ho[0]]), float(series["t"][ho[-1]])],
+        "ccal_fit_kg_per_m": ccal,
+        "r2_fit": r2(f, ccal * x),
+        "r2_held_out": r2(f_ho, model_ho),
+        "held_out_mean_force_N": float(np.mean(f_ho)),
+        "held_out_mean_model_N": float(np.mean(model_ho)),
+        "held_out_mean_model_over_measured": float(np.mean(model_ho) / np.mean(f_ho)),
+        "held_out_std_model_over_measured": float(np.std(model_ho) / np.std(f_ho)),
+        "e_eq_fit": e_fit,
+        "speed_ratio_median": float(np.median(v[big] / u[big])) if big.any() else math.nan,
+        "c_l_fit": float(c_l_fit),
+        "c_l_sim_mean": c_l_sim,
+        "e_eq_sim_mean": e_sim,
+        "ccal_from_sim_means_kg_per_m": laws.traction_coefficient(rho, area, c_l_sim, e_sim),
+        "estimator_c_l": params.estimator.lift_coefficient,
+        "estimator_e_eq": params.estimator.efficiency,
+    }
+
+
+def loyd_claims(fit: dict) -> list[dict]:
+    """Claims of the traction force model fit (``eqn:CWTFmodel``)."""
+    rel_cl = abs(fit["c_l_fit"] - fit["c_l_sim_mean"]) / fit["c_l_sim_mean"]
+    rel_e = abs(fit["e_eq_fit"] - fit["e_eq_sim_mean"]) / fit["e_eq_sim_mean"]
+    cl_ok = abs(fit["c_l_fit"] - PAPER_C_L) <= PAPER_FIT_TOLERANCE * PAPER_C_L
+    e_lo = PAPER_E_EQ[0] * (1.0 - PAPER_FIT_TOLERANCE)
+    e_hi = PAPER_E_EQ[1] * (1.0 + PAPER_FIT_TOLERANCE)
+    e_ok = e_lo <= fit["e_eq_fit"] <= e_hi
+    return [
+        claim(
+            "loyd.force_model_fit",
+            "eqn:CWTFmodel, fig:Exp_PwrCycle_wCWTF",
+            "the simplified traction force model corresponds well to the force during the "
+            "traction phase",
+            "good correspondence in traction (slight underestimate); less variability than "
+            "the measurement",
+            "Ccal fitted by least squares of F = Ccal (W^r - r_dot)^2 on the first half of the "
+            "traction samples; on the held-out second half the mean model force is within "
+            f"{HELD_OUT_TOLERANCE:.0%} of the mean measured force",
+            fit,
+            abs(fit["held_out_mean_model_over_measured"] - 1.0) <= HELD_OUT_TOLERANCE,
+            f"Ccal {fit['ccal_fit_kg_per_m']:.2f} kg/m, held-out mean model/measured "
+            f"{fit['held_out_mean_model_over_measured']:.3f}, std ratio "
+            f"{fit['held_out_std_model_over_measured']:.2f}, R^2 {fit['r2_held_out']:.2f}",
+            "per-sample R^2 is low: the model has no term for the force swings along each "
+            "figure-eight (the paper: 'does not consider the changing wing speeds')",
+        ),
+        claim(
+            "loyd.c_l",
+            "eqn:CWTFmodel",
+            "C_L estimated from the force data with the model matches the wing's lift coefficient",
+            {"paper_fit": PAPER_C_L},
+            f"C_L from Ccal and the fitted E_eq within {FIT_TOLERANCE:.0%} of the simulator's "
+            "traction-phase mean C_L",
+            {
+                "c_l_fit": fit["c_l_fit"],
+                "c_l_sim_mean": fit["c_l_sim_mean"],
+                "relative_difference": rel_cl,
+            },
+            rel_cl <= FIT_TOLERANCE,
+            f"fit {fit['c_l_fit']:.2f} vs sim {fit['c_l_sim_mean']:.2f} (paper 0.8)",
+        ),
+        claim(
+            "loyd.e_eq",
+            "eqn:CWTFmodel",
+            "the crosswind speed ratio |v_t| / (W^r - r_dot) is about E_eq (Loyd)",
+            {"paper_fit": list(PAPER_E_EQ)},
+            f"least-squares E_eq within {FIT_TOLERANCE:.0%} of the simulator's traction-phase "
+            "mean C_L/C_D,eq",
+            {
+                "e_eq_fit": fit["e_eq_fit"],
+                "e_eq_sim_mean": fit["e_eq_sim_mean"],
+                "relative_difference": rel_e,
+            },
+            rel_e <= FIT_TOLERANCE,
+            f"fit {fit['e_eq_fit']:.2f} vs sim {fit['e_eq_sim_mean']:.2f} (paper 3.2-3.7)",
+        ),
+        claim(
+            "loyd.paper_values",
+            "fig:Exp_PwrCycle_wCWTF",
+            "the fitted values are C_L = 0.8 and E_eq = 3.7 (velocity-angle flight) or 3.2 "
+            "(elevation flight) on the prototype",
+            {"c_l": PAPER_C_L, "e_eq": list(PAPER_E_EQ)},
+            f"fitted C_L within {PAPER_FIT_TOLERANCE:.0%} of 0.8 and fitted E_eq in "
+            f"[{e_lo:.2f}, {e_hi:.2f}] (3.2-3.7 widened by {PAPER_FIT_TOLERANCE:.0%})",
+            {"c_l_fit": fit["c_l_fit"], "e_eq_fit": fit["e_eq_fit"]},
+            cl_ok and e_ok,
+            f"C_L {fit['c_l_fit']:.2f}, E_eq {fit['e_eq_fit']:.2f}",
+            "the paper's values come from flight data of the prototype, these from the "
+            "simulated wing of the default scenario",
+        ),
+    ]
+
+
+def turbulence_rows(results: dict, plan: Plan) -> list[dict]:
+    """One row per seed and controller of the turbulence runs."""
+    rows = []
+    for seed in plan.seeds:
+        for c in CONTROLLERS:
+            r = results[("turbulence", c, seed)]
+            cyc = r["cycles"]
+            n_complete = sum(x.complete for x in cyc)
+            rows.append(
+                {
+                    "seed": seed,
+                    "controller": c,
+                    "ended": r["ended"],
+                    "crashed": r["crashed"],
+                    "end_phase": r["end_phase"],
+                    "t_end": r["t_end"],
+                    "complete_cycles": n_complete,
+                    "requested_cycles": plan.turbulence_cycles,
+                    "slack_samples": r["slack_samples"],
+                    "min_force": r["min_force"],
+                    "mean_tracking_error": float(
+                        np.mean([x.retraction_tracking_error for x in cyc])
+                    )
+                    if cyc
+                    else math.nan,
+                    "feedforward": r["feedforward"],
+                    "cycles": cyc,
+                }
+            )
+    return rows
+
+
+def turbulence_claims(rows: list[dict], plan: Plan) -> list[dict]:
+    """Every cycle completes in turbulence: no crash, lines taut."""
+    out = []
+    for c in CONTROLLERS:
+        sel = [r for r in rows if r["controller"] == c]
+        good = [
+            r["ended"] == "cycles"
+            and r["complete_cycles"] == plan.turbulence_cycles
+            and r["slack_samples"] == 0
+            for r in sel
+        ]
+        bad = [
+            f"seed {r['seed']}: ended '{r['ended']}' in {r['end_phase']} at {r['t_end']:.1f} s, "
+            f"{r['complete_cycles']}/{r['requested_cycles']} cycles, "
+            f"{r['slack_samples']} slack samples"
+            for r, g in zip(sel, good, strict=True)
+            if not g
+        ]
+        slack = sum(r["slack_samples"] for r in sel)
+        crashes = sum(r["crashed"] for r in sel)
+        measured = {
+            "seeds": len(sel),
+            "seeds_all_cycles_complete": int(sum(good)),
+            "crashed_runs": int(crashes),
+            "slack_samples_total": int(slack),
+            "min_force_N": float(min(r["min_force"] for r in sel)) if sel else math.nan,
+            "per_seed": [
+                {
+                    k: r[k]
+                    for k in (
+                        "seed",
+                        "ended",
+                        "complete_cycles",
+                        "slack_samples",
+                        "min_force",
+                        "mean_tracking_error",
+                    )
+                }
+                for r in sel
+            ],
+        }
+        out.append(
+            claim(
+                f"turbulence.{c}",
+                "sec:results (robustness beyond the paper's calm-wind simulations)",
+                f"automatic power cycles with the {CONTROLLER_LABEL[c]} retraction complete "
+                f"in turbulent wind",
+                "(the paper's experiments fly in natural wind; its simulations are calm)",
+                f"turbulence intensity {TURBULENCE_INTENSITY:g} (relative std per component), "
+                f"{len(sel)} seeds x {plan.turbulence_cycles} cycles: every run flies all "
+                "cycles, no crash, line force > 0 in every sample",
+                measured,
+                bool(sel) and all(good),
+                f"{sum(good)}/{len(sel)} seeds, {crashes} crashes, {slack} slack samples",
+                " | ".join(bad),
+            )
+        )
+    return out
+
+
+def _refused(fn: Callable[[], Any]) -> tuple[bool, str]:
+    try:
+        fn()
+    except ConfigError as exc:
+        return True, str(exc)
+    return False, "accepted"
+
+
+def bad_input_claims() -> list[dict]:
+    """Invalid settings refused on construction with a :class:`ConfigError` naming the field."""
+    p = SystemParams()
+    rp = p.control.retraction
+    cases = {
+        "bad_input.min_length": (
+            "min_length >= max_length",
+            "min_length",
+            [
+                (
+                    "replace_path min_length=200 (max 150)",
+                    lambda: replace_path(p, "control.supervisor.min_length", 200.0),
+                ),
+                (
+                    "load_params min_length=150 = max_length",
+                    lambda: load_params({"control": {"supervisor": {"min_length": 150.0}}}),
+                ),
+            ],
+        ),
+        "bad_input.k_sf_sign": (
+            "state feedback gains of the wrong sign for k_sf_convention",
+            "k_sf",
+            [
+                (
+                    "replace_path k_sf=[1.4, 4.6] with convention 'printed'",
+                    lambda: replace_path(p, "control.retraction.k_sf", (1.4, 4.6)),
+                ),
+                (
+                    "load_params convention 'proposition1' with the printed [-1.4, -4.6]",
+                    lambda: load_params(
+                        {"control": {"retraction": {"k_sf_convention": "proposition1"}}}
+                    ),
+                ),
+            ],
+        ),
+        "bad_input.gamma_limits": (
+            "saturation limits of gamma_r_ref reversed (gamma_min > gamma_max)",
+            "gamma_min",
+            [
+                (
+                    "load_params gamma_min/gamma_max swapped",
+                    lambda: load_params(
+                        {
+                            "control": {
+                                "retraction": {"gamma_min": rp.gamma_max, "gamma_max": rp.gamma_min}
+                            }
+                        }
+                    ),
+                ),
+                (
+                    "replace_path gamma_min=2.5 > gamma_max",
+                    lambda: replace_path(p, "control.retraction.gamma_min", 2.5),
+                ),
+            ],
+        ),
+    }
+    out = []
+    for cid, (what, fieldname, tries) in cases.items():
+        measured = []
+        for desc, fn in tries:
+            refused, msg = _refused(fn)
+            measured.append({"input": desc, "refused": refused, "message": msg})
+        ok = all(m["refused"] and fieldname in m["message"] for m in measured)
+        out.append(
+            claim(
+                cid,
+                "tab:control_params_Ctrl, docs/parameters.md",
+                f"an invalid configuration ({what}) is refused before flight",
+                "(implementation requirement, not a paper result)",
+                f"ConfigError on construction whose message names '{fieldname}'",
+                measured,
+                ok,
+                "; ".join(m["message"] if m["refused"] else "ACCEPTED" for m in measured),
+            )
+        )
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Output files
+# --------------------------------------------------------------------------------------------
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, float):
+        return "nan" if v != v else repr(v)
+    return str(v)
+
+
+def write_csv(path: Path, rows: list[dict], columns: Sequence[str]) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(columns)
+        for row in rows:
+            w.writerow([_cell(row[c]) for c in columns])
+
+
+def write_series_csv(path: Path, series: dict) -> None:
+    """Time series, one row per control period, columns of :data:`runner.SERIES` plus the
+    phase name."""
+    names = [s[0] for s in runner.SERIES]
+    data = np.column_stack([series[n] for n in names])
+    phases = np.asarray(ctl.PHASES, dtype=object)[series["phase"].astype(int)]
+    with path.open("w") as fh:
+        fh.write(",".join(names + ["phase_name"]) + "\n")
+        for row, ph in zip(data, phases, strict=True):
+            fh.write(",".join(f"{v:.10g}" for v in row) + f",{ph}\n")
+
+
+def _json_safe(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {str(k): _json_safe(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_json_safe(x) for x in v]
+    if isinstance(v, (np.floating, float)):
+        f = float(v)
+        return f if math.isfinite(f) else None
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, np.bool_):
+        return bool(v)
+    return v
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _shade_phases(ax, t: np.ndarray, phase: np.ndarray) -> None:
+    colors = {
+        runner.PHASE_CODE[ctl.TRANSITION]: "#fde9c4",
+        runner.PHASE_CODE[ctl.RETRACTION]: "#d6e8f7",
+    }
+    change = np.flatnonzero(np.diff(phase)) + 1
+    starts = np.concatenate(([0], change))
+    ends = np.concatenate((change, [len(phase)]))
+    for a, b in zip(starts, ends, strict=True):
+        col = colors.get(int(phase[a]))
+        if col:
+            ax.axvspan(t[a], t[min(b, len(t) - 1)], color=col, lw=0)
+
+
+def plot_phi_theta(path: Path, series: dict, cyc: CycleMetrics, controller: str) -> None:
+    """``fig:PHTH_PwrCycle``: phi (dashed) and theta (solid) over one power cycle."""
+    plt = _pyplot()
+    t = series["t"]
+    m = (t >= cyc.start) & (t <= cyc.end)
+    fig, ax = plt.subplots(figsize=(7.0, 3.6))
+    _shade_phases(ax, t[m], series["phase"][m])
+    ax.plot(t[m], series["theta"][m], "k-", lw=1.2, label=r"$\theta$")
+    ax.plot(t[m], series["phi"][m] - series["phi_w"][m], "k--", lw=1.0, label=r"$\phi-\phi_W$")
+    ax.axhline(
+        series["theta_ref"][0], color="tab:red", lw=0.8, ls=":", label=r"$\theta_\mathrm{ref}$"
+    )
+    ax.axhline(0.5 * math.pi, color="tab:blue", lw=0.8, ls=":", label=r"$\pi/2$")
+    for tp in (PAPER_SWITCH_TO_RETRACTION, PAPER_SWITCH_TO_TRACTION):
+        ax.axvline(tp, color="0.5", lw=0.8, ls="-.")
+    ax.set_xlabel("time [s]  (shaded: transition, retraction; dash-dot: paper's 73 s, 138 s)")
+    ax.set_ylabel("angle [rad]")
+    ax.set_title(f"One power cycle, {controller} retraction, W0 = 5 m/s, reel-in 2.5 m/s")
+    ax.legend(loc="lower left", fontsize=8, ncol=4)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_sweep(path: Path, rows: list[dict], kind: str, vmax: dict) -> None:
+    """``fig:TrackErr_PwrCycles``: solid velocity angle, dashed state feedback."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.0, 3.6))
+    styles = {
+        "velocity_angle": ("k-o", "regularized velocity angle"),
+        "elevation": ("k--s", "state feedback (elevation)"),
+    }
+    for c in CONTROLLERS:
+        sel = [r for r in rows if r["controller"] == c]
+        x = np.array([r["x"] for r in sel])
+        y = np.array([r["error"] if r["complete"] else math.nan for r in sel])
+        st, lab = styles[c]
+        ax.plot(x, y, st, ms=4, mfc="white", label=lab)
+        bad = [r["x"] for r in sel if not r["complete"]]
+        if bad:
+            ax.plot(
+                bad,
+                np.zeros(len(bad)),
+                "rx",
+                ms=8,
+                clip_on=False,
+                label=f"{c}: crashed / incomplete",
+            )
+    if kind == "reel":
+        ax.axvline(
+            vmax[PAPER_WIND_SPEED],
+            color="tab:red",
+            lw=0.8,
+            ls=":",
+            label="max reel-in speed (static border position)",
+        )
+        ax.set_xlabel("reel-in speed [m/s]  (W0 = 5 m/s)")
+    else:
+        infeasible = [w for w in sorted(vmax) if vmax[w] < PAPER_REEL_IN_SPEED]
+        for w in infeasible:
+            if w in {r["x"] for r in rows}:
+                ax.axvspan(w - 0.5, w + 0.5, color="#f7d6d6", lw=0)
+        ax.set_xlabel("wind speed W0 [m/s]  (reel-in 2.5 m/s; red: beyond max reel-in speed)")
+    ax.set_ylabel(r"mean $|\theta_\mathrm{ref}-\theta|$ [rad]")
+    ax.set_ylim(bottom=0.0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_loyd(
+    path: Path,
+    t: np.ndarray,
+    force: np.ndarray,
+    model: np.ndarray,
+    fit: dict,
+    fitted: np.ndarray,
+) -> None:
+    """``fig:Exp_PwrCycle_wCWTF``: measured line force (solid) and model (dot-dashed); the
+    samples the model was fitted on (``fitted``, boolean per sample) are shaded."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 3.6))
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], fitted.astype(int), [0]))))
+    for k, (a, b) in enumerate(zip(edges[::2], edges[1::2], strict=True)):
+        ax.axvspan(t[a], t[b - 1], color="0.9", lw=0, label="fit samples" if k == 0 else None)
+    ax.plot(t, force, "k-", lw=0.8, label="line force (simulated)")
+    ax.plot(
+        t,
+        model,
+        "-.",
+        color="tab:red",
+        lw=1.0,
+        label=f"eqn:CWTFmodel, Ccal={fit['ccal_fit_kg_per_m']:.2f} kg/m "
+        f"(C_L={fit['c_l_fit']:.2f}, E_eq={fit['e_eq_fit']:.2f})",
+    )
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("force [N]")
+    ax.set_title("Traction force vs simplified model, one power cycle (elevation retraction)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+CYCLE_COLUMNS = (
+    "cycle",
+    "complete",
+    "traction_duration",
+    "transition_duration",
+    "retraction_duration",
+    "traction_energy",
+    "retraction_energy",
+    "net_energy",
+    "traction_mean_force",
+    "retraction_mean_force",
+    "retraction_tracking_error",
+    "min_elevation",
+    "max_azimuth_from_wind",
+)
+
+
+def write_outputs(out: Path, results: dict, plan: Plan) -> tuple[list[dict], list[str]]:
+    """Compute every claim and write CSV/PNG files; returns the claims and the file names."""
+    files: list[str] = []
+    claims: list[dict] = []
+    vmax = {k[1]: r["value"] for k, r in results.items() if k[0] == "vmax"}
+
+    # 1. scenario
+    claims += scenario_claims(results, plan)
+    for c in CONTROLLERS:
+        r = results[("scenario", c)]
+        name = f"scenario_{c}.csv"
+        write_series_csv(out / name, r["series"])
+        files.append(name)
+        rows = [dict(x.as_dict(), controller=c) for x in r["cycles"]]
+        name = f"scenario_{c}_cycles.csv"
+        write_csv(
+            out / name,
+            rows,
+            (
+                "controller",
+                *CYCLE_COLUMNS,
+                "retraction_start_time",
+                "traction_end_time",
+                "start",
+                "end",
+            ),
+        )
+        files.append(name)
+        if r["cycles"]:
+            name = f"phi_theta_{c}.png"
+            plot_phi_theta(out / name, r["series"], r["cycles"][0], c)
+            files.append(name)
+
+    # 2. tracking-error sweeps
+    cols = (
+        "x",
+        "controller",
+        "error",
+        "ended",
+        "crashed",
+        "complete",
+        "feedforward",
+        "wind_speed",
+        "reel_in_speed",
+        "max_reel_in_speed",
+        "notes",
+    )
+    for kind, xs, stem in (
+        ("reel", plan.reel_speeds, "tracking_vs_reel_speed"),
+        ("wind", plan.wind_speeds, "tracking_vs_wind_speed"),
+    ):
+        rows = sweep_rows(results, kind, xs, vmax)
+        write_csv(out / f"{stem}.csv", rows, cols)
+        plot_sweep(out / f"{stem}.png", rows, kind, vmax)
+        files += [f"{stem}.csv", f"{stem}.png"]
+        claims += sweep_claims(rows, kind)
+
+    # 3. traction force model
+    r = results[("scenario", "elevation")]
+    s = r["series"]
+    params = build_params(_run_overrides("elevation", plan.scenario_cycles))
+    fit = loyd_fit(s, params)
+    claims += loyd_claims(fit)
+    c1 = r["cycles"][0] if r["cycles"] else None
+    m = (s["t"] >= c1.start) & (s["t"] <= c1.end) if c1 else np.ones(s["t"].size, bool)
+    model = fit["ccal_fit_kg_per_m"] * (s["wind_radial"] - s["r_dot"]) ** 2
+    rows = [
+        {
+            "t": float(s["t"][i]),
+            "phase": ctl.PHASES[int(s["phase"][i])],
+            "force": float(s["force"][i]),
+            "force_model": float(model[i]),
+            "wind_radial": float(s["wind_radial"][i]),
+            "r_dot": float(s["r_dot"][i]),
+            "tangential_speed": float(s["tangential_speed"][i]),
+            "c_l": float(s["c_l"][i]),
+            "e_eq": float(s["e_eq"][i]),
+        }
+        for i in np.flatnonzero(m)
+    ]
+    write_csv(out / "loyd_force_model.csv", rows, tuple(rows[0]) if rows else ("t",))
+    w0, w1 = fit["fit_window_s"]
+    fitted = (s["phase"] == runner.PHASE_CODE[ctl.TRACTION]) & (s["t"] >= w0) & (s["t"] <= w1)
+    plot_loyd(out / "loyd_force_model.png", s["t"][m], s["force"][m], model[m], fit, fitted[m])
+    files += ["loyd_force_model.csv", "loyd_force_model.png"]
+
+    # 4. turbulence
+    trows = turbulence_rows(results, plan)
+    tcols = (
+        "seed",
+        "controller",
+        "ended",
+        "crashed",
+        "end_phase",
+        "t_end",
+        "complete_cycles",
+        "requested_cycles",
+        "slack_samples",
+        "min_force",
+        "mean_tracking_error",
+        "feedforward",
+    )
+    write_csv(out / "turbulence.csv", trows, tcols)
+    files.append("turbulence.csv")
+    for seed in plan.seeds:
+        rows = [
+            dict(
+                x.as_dict(),
+                controller=row["controller"],
+                seed=seed,
+                ended=row["ended"],
+                slack_samples=row["slack_samples"],
+                min_force=row["min_force"],
+            )
+            for row in trows
+            if row["seed"] == seed
+            for x in row["cycles"]
+        ]
+        name = f"turbulence_seed_{seed:02d}.csv"
+        write_csv(
+            out / name,
+            rows,
+            ("seed", "controller", "ended", "slack_samples", "min_force", *CYCLE_COLUMNS),
+        )
+        files.append(name)
+    claims += turbulence_claims(trows, plan)
+
+    # 5. invalid settings
+    claims += bad_input_claims()
+    return claims, files
+
+
+def format_claims(claims: list[dict]) -> str:
+    """Fixed-width table: id, holds, short measured summary."""
+    w = max(len(c["id"]) for c in claims)
+    lines = [f"{'claim'.ljust(w)}  holds  measured", f"{'-' * w}  -----  --------"]
+    for c in claims:
+        summ = c["summary"]
+        if len(summ) > 110:
+            summ = summ[:107] + "..."
+        lines.append(f"{c['id'].ljust(w)}  {'yes' if c['holds'] else 'NO ':5s}  {summ}")
+    n = sum(c["holds"] for c in claims)
+    lines.append(f"{n}/{len(claims)} claims hold")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="reproduce",
+        description="Reproduce the simulation results of Zgraggen, Fagiano, Morari (sec:results) "
+        "with the in-process closed loop; writes claims.json, CSV and PNG files.",
+    )
+    ap.add_argument("--out", required=True, type=Path, help="output directory (created)")
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        help="1 cycle per run, 3 sweep points each, 3 turbulence seeds",
+    )
+    ap.add_argument(
+        "--jobs",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="worker processes (default: os.cpu_count())",
+    )
+    args = ap.parse_args(argv)
+    if args.jobs < 1:
+        ap.error(f"--jobs must be >= 1, got {args.jobs}")
+    t0 = time.perf_counter()
+
+    def log(msg: str) -> None:
+        print(f"[reproduce] {msg}", file=sys.stderr, flush=True)
+
+    plan = QUICK if args.quick else FULL
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    tasks = make_tasks(plan)
+    log(f"{'quick' if args.quick else 'full'} mode: {len(tasks)} runs on {args.jobs} processes")
+    results = run_tasks(tasks, args.jobs, log)
+    errors = {k: r["error"] for k, r in results.items() if "error" in r}
+    if errors:
+        for k, e in errors.items():
+            log(f"error in {k}:\n{e}")
+        log(f"{len(errors)} run(s) failed; no claims written")
+        return 1
+    claims, files = write_outputs(out, results, plan)
+    missing = set(CLAIM_IDS) - {c["id"] for c in claims}
+    if missing:
+        raise RuntimeError(f"claims not computed: {sorted(missing)}")
+    meta = {
+        "mode": "quick" if args.quick else "full",
+        "plan": plan.__dict__,
+        "turbulence_intensity": TURBULENCE_INTENSITY,
+        "files": files,
+        "wall_time_s": time.perf_counter() - t0,
+        "run_wall_time_s": {" ".join(map(str, k)): r["wall"] for k, r in results.items()},
+    }
+    (out / "claims.json").write_text(json.dumps(_json_safe(claims), indent=2) + "\n")
+    (out / "run_info.json").write_text(json.dumps(_json_safe(meta), indent=2) + "\n")
+    print(format_claims(claims))
+    print(f"outputs in {out}: claims.json, run_info.json and {len(files)} CSV/PNG files")
+    print(f"total wall time {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
