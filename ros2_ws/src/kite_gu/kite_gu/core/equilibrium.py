@@ -179,9 +179,10 @@ def steering_for_elevation(
         return [thdd, phdd * math.cos(theta)]
 
     # Reeling in moves the equilibrium upwind of the border: try guesses from downwind of it
-    # to well past it. Several solutions can exist; prefer one whose angle of attack lies
-    # inside the aerodynamic table, then the one nearest the border (phi - phi_W = pi/2).
+    # to well past it. Several solutions can exist; prefer a loaded line, then an angle of
+    # attack inside the aerodynamic table, then the one nearest the border (phi - phi_W = pi/2).
     a_lo, a_hi = params.wing.aero_alpha[0], params.wing.aero_alpha[-1]
+    weight = params.wing.mass * params.environment.gravity
     best, best_key = None, None
     for dphi0 in np.linspace(0.3 * math.pi, 0.85 * math.pi, 12):
         for d0 in (-0.3, -0.8):
@@ -193,7 +194,13 @@ def steering_for_elevation(
             if aux[m.A_FC] <= 0.0:
                 continue  # a slack line cannot hold the wing: not a physical equilibrium
             alpha = aux[m.A_ALPHA]
-            key = (not a_lo <= alpha <= a_hi, abs(sol.x[1] - 0.5 * math.pi))
+            # A line carrying less than the wing's weight marks a nearly unloaded branch (the
+            # wing floating upwind at a tiny angle of attack): only if nothing else exists.
+            key = (
+                aux[m.A_FC] < weight,
+                not a_lo <= alpha <= a_hi,
+                abs(sol.x[1] - 0.5 * math.pi),
+            )
             if best_key is None or key < best_key:
                 best, best_key = sol, key
     if best is None:
