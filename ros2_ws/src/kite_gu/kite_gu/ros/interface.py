@@ -1,0 +1,200 @@
+"""The topic contract of the ground unit (docs/interfaces.md): names, message types, joint
+names, QoS, and conversions between messages and core types.
+
+Every node imports its topic names and QoS from here, so the contract lives in one place. The
+conversions check joint names and array lengths and return ``None`` (with a reason) for a
+malformed message instead of raising inside a callback.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from builtin_interfaces.msg import Time
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
+from sensor_msgs.msg import JointState
+
+# ------------------------------------------------------------------------------------- topics
+CLOCK = "/clock"
+LINE_ANGLES = "/gu/line_angles"
+DRUMS = "/gu/drums"
+WIND = "/gu/wind"
+STEERING_CMD = "/gu/steering_cmd"
+MAIN_DRUM_CMD = "/gu/main_drum_cmd"
+PHASE = "/controller/phase"
+CONTROLLER_STATE = "/controller/state"
+ESTIMATE = "/estimator/estimate"
+ESTIMATED_WIND = "/estimator/wind"
+REELING_STATE = "/reeling/state"
+SIM_ODOM = "/sim/kite_odom"
+SIM_WIND = "/sim/wind"
+SIM_STATE = "/sim/state"
+DIAGNOSTICS = "/diagnostics"
+
+LINE_ANGLE_NAMES = ("azimuth", "elevation")
+DRUM_NAMES = ("main", "left", "right")
+STEERING_NAMES = ("steering",)
+MAIN_DRUM_NAMES = ("main",)
+
+ESTIMATE_NAMES = (
+    "azimuth",  # position phi [rad], velocity phi_dot [rad/s], effort phi_ddot [rad/s^2]
+    "elevation",  # theta, theta_dot, theta_ddot
+    "length",  # r [m], r_dot [m/s], r_ddot [m/s^2]
+    "gamma",  # position: velocity angle eqn:Gamma [rad]
+    "gamma_r",  # position: regularized velocity angle eqn:Gamma_reg [rad]
+    "regularization_c",  # position: c of eqn:Gamma_reg [1/s]
+    "wind_direction",  # position: phi_W of the selected source [rad]
+    "wind_direction_anemometer",
+    "wind_direction_traction",
+    "wind_speed_anemometer",  # position [m/s] at the wing height
+    "wind_speed_traction",
+    "valid",  # position 1.0 / 0.0
+    "traction_valid",
+    "angles_ok",
+    "drums_ok",
+    "load_cell_ok",
+    "anemometer_ok",
+)
+
+CONTROLLER_NAMES = (
+    "delta_ref",  # [m]
+    "gamma_ref",  # [rad], NaN if no velocity-angle loop is active
+    "error",  # fed-back error [rad]
+    "theta_ref",  # [rad]
+    "target_azimuth",  # [rad], NaN if no target
+    "target_elevation",  # [rad]
+    "side",  # +1 left, -1 right
+    "cycle",  # completed cycles
+    "feedforward",  # delta_eq [m]
+    "k1",  # elevation gains in use [m/rad]
+    "k2",  # [m s/rad]
+    "phase_code",  # index into control.PHASES
+)
+
+REELING_NAMES = ("torque_cmd", "speed_ref", "torque_unlimited")
+
+SIM_STATE_NAMES = (
+    "elevation",  # position theta [rad], velocity theta_dot
+    "azimuth",  # phi, phi_dot
+    "distance",  # r, r_dot
+    "line_released",  # l [m], l_dot [m/s]
+    "steering",  # delta [m], delta_dot [m/s]
+    "line_force",  # position [N]
+    "motor_torque",  # position: applied main motor torque [N m]
+    "mechanical_power",  # position: T_m l_dot / r_d [W], > 0 generated
+    "apparent_wind",  # position [m/s]
+    "angle_of_attack",  # position [rad]
+    "lift_coefficient",
+    "efficiency",  # C_L / C_D,eq
+    "taut",  # 1.0 / 0.0
+)
+
+# ---------------------------------------------------------------------------------------- QoS
+#: Sensor streams and commands: reliable, deep enough that nothing is dropped in lockstep.
+STREAM_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=200,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+#: Latched state: the phase, published on every change.
+LATCHED_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+#: /clock as rclpy's time source subscribes to it.
+CLOCK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+
+# ------------------------------------------------------------------------------- conversions
+def to_time(t: float) -> Time:
+    """``builtin_interfaces/Time`` of ``t`` seconds (rounded to the nanosecond)."""
+    ns = int(round(t * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def from_time(stamp: Time) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def stamp_ns(stamp: Time) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def joint_state(
+    t: float,
+    names: tuple[str, ...],
+    position=(),
+    velocity=(),
+    effort=(),
+    frame_id: str = "",
+) -> JointState:
+    msg = JointState()
+    msg.header.stamp = to_time(t)
+    msg.header.frame_id = frame_id
+    msg.name = list(names)
+    msg.position = [float(v) for v in position]
+    msg.velocity = [float(v) for v in velocity]
+    msg.effort = [float(v) for v in effort]
+    return msg
+
+
+@dataclass(frozen=True)
+class Checked:
+    """A decoded JointState: stamp [s] and the arrays, or the reason it was refused."""
+
+    t: float
+    position: tuple[float, ...]
+    velocity: tuple[float, ...]
+    effort: tuple[float, ...]
+    error: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return not self.error
+
+
+def check_joint_state(
+    msg: JointState,
+    names: tuple[str, ...],
+    need_position: bool = False,
+    need_velocity: bool = False,
+    need_effort: bool = False,
+) -> Checked:
+    """Validate joint names and array lengths (NaN values are passed on for the core to judge)."""
+    t = from_time(msg.header.stamp)
+    bad = Checked(t, (), (), (), "")
+    if tuple(msg.name) != names:
+        return Checked(t, (), (), (), f"joint names {list(msg.name)} != {list(names)}")
+    n = len(names)
+    arrays = {}
+    for key, need in (
+        ("position", need_position),
+        ("velocity", need_velocity),
+        ("effort", need_effort),
+    ):
+        values = tuple(getattr(msg, key))
+        if need and len(values) != n:
+            return Checked(t, (), (), (), f"{key} has {len(values)} values, expected {n}")
+        if values and len(values) != n:
+            return Checked(t, (), (), (), f"{key} has {len(values)} values, expected 0 or {n}")
+        arrays[key] = values
+    del bad
+    return Checked(t, arrays["position"], arrays["velocity"], arrays["effort"])
+
+
+def nan_list(n: int) -> list[float]:
+    return [math.nan] * n

@@ -1,0 +1,272 @@
+"""What every kite_gu node shares: parameters from the typed records, diagnostics, main().
+
+Parameters: each node declares the leaves of the :class:`SystemParams` sections it uses as ROS
+parameters named by their dotted path (``control.retraction.controller``), with a descriptor
+carrying the unit, the allowed range and the description from the record's metadata. Defaults
+come from the YAML file in the parameter ``config`` (default: the package's
+``config/system.yaml``, a SystemParams file); ``--ros-args -p name:=value`` or a ROS
+``--params-file`` override single values. The result is validated as a whole at start: a bad
+value, an unknown choice or an inconsistent combination ends the process with exit code 2 and
+a message naming the field. Run-time changes through the parameter services are validated the
+same way; a rejected change leaves the old value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from kite_gu.core.errors import ConfigError
+from kite_gu.core.params import SystemParams, load_params, replace_path, to_mapping
+
+from . import interface as itf
+
+_OK, _WARN, _ERROR, _STALE = (
+    DiagnosticStatus.OK,
+    DiagnosticStatus.WARN,
+    DiagnosticStatus.ERROR,
+    DiagnosticStatus.STALE,
+)
+
+
+def default_config_path() -> str:
+    """The package's ``config/system.yaml`` (installed share directory, else the source tree)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        p = Path(get_package_share_directory("kite_gu")) / "config" / "system.yaml"
+        if p.exists():
+            return str(p)
+    except Exception:  # noqa: BLE001 - not installed: fall back to the source tree
+        pass
+    return str(Path(__file__).resolve().parents[2] / "config" / "system.yaml")
+
+
+def _leaves(record: Any, prefix: str = ""):
+    for f in dataclasses.fields(record):
+        value = getattr(record, f.name)
+        name = prefix + f.name
+        if dataclasses.is_dataclass(value):
+            yield from _leaves(value, name + ".")
+        elif "items" in f.metadata:
+            continue  # lists of records (gusts, ...) only through the YAML file
+        else:
+            yield name, value, f.metadata
+
+
+def _descriptor(name: str, value: Any, meta: dict) -> ParameterDescriptor:
+    unit = meta.get("unit", "")
+    text = meta.get("doc", "")
+    lo, hi = meta.get("lo"), meta.get("hi")
+    rng = ""
+    if lo is not None or hi is not None:
+        rng = f"; allowed {'(' if meta.get('lo_open') else '['}{lo if lo is not None else '-inf'}"
+        rng += f", {hi if hi is not None else 'inf'}{')' if meta.get('hi_open') else ']'}"
+    d = ParameterDescriptor(name=name, description=f"{text} [{unit}]{rng}")
+    if isinstance(value, float) and lo is not None and hi is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi))]
+    if "choices" in meta:
+        d.additional_constraints = "one of " + ", ".join(meta["choices"])
+    return d
+
+
+def _ros_value(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return [float(v) for v in value]
+    return value
+
+
+class KiteNode(Node):
+    """Base of the kite_gu nodes: validated parameters, diagnostics, safe callbacks.
+
+    Parameters
+    ----------
+    name : str
+        node name
+    sections : tuple of str
+        the SystemParams sections this node declares as ROS parameters
+    """
+
+    def __init__(self, name: str, sections: tuple[str, ...]):
+        super().__init__(name)
+        self.declare_parameter(
+            "config",
+            default_config_path(),
+            ParameterDescriptor(description="SystemParams YAML file with the defaults [path]"),
+        )
+        path = self.get_parameter("config").value
+        try:
+            base = load_params(path)
+        except ConfigError as exc:
+            raise SystemExit(self._fatal(f"parameter file: {exc}")) from None
+        self._sections = sections
+        self._names: list[str] = []
+        overrides: dict[str, Any] = {}
+        for section in sections:
+            for leaf, value, meta in _leaves(getattr(base, section), section + "."):
+                try:
+                    p = self.declare_parameter(
+                        leaf, _ros_value(value), _descriptor(leaf, value, meta)
+                    )
+                except ParameterException as exc:  # out of the descriptor's range, wrong type
+                    raise SystemExit(self._fatal(f"parameter {leaf}: {exc}")) from None
+                self._names.append(leaf)
+                if p.value != _ros_value(value):
+                    overrides[leaf] = p.value
+        try:
+            params = base
+            for leaf, v in overrides.items():
+                params = replace_path(params, leaf, list(v) if isinstance(v, list) else v)
+            params = load_params(to_mapping(params))  # whole-record cross checks
+        except ConfigError as exc:
+            raise SystemExit(self._fatal(f"parameters: {exc}")) from None
+        self.params: SystemParams = params
+        self.add_on_set_parameters_callback(self._on_set)
+        self._diag_pub = self.create_publisher(DiagnosticArray, itf.DIAGNOSTICS, 10)
+        self._diag_timer = self.create_timer(1.0, self._publish_diagnostics)
+        self.counters: dict[str, int] = {}
+        self.diag_level = _OK
+        self.diag_message = "ok"
+
+    # ------------------------------------------------------------------------------ params
+    def _fatal(self, text: str) -> int:
+        self.get_logger().fatal(text)
+        print(f"{self.get_name()}: error: {text}", file=sys.stderr)
+        return 2
+
+    def _on_set(self, changes) -> SetParametersResult:
+        params = self.params
+        try:
+            for p in changes:
+                if p.name == "config":
+                    return SetParametersResult(
+                        successful=False, reason="config is read at start only"
+                    )
+                if p.name not in self._names:
+                    continue  # use_sim_time and other ROS parameters
+                v = p.value
+                if p.type_ == ParameterType.PARAMETER_NOT_SET:
+                    return SetParametersResult(successful=False, reason=f"{p.name}: cannot unset")
+                params = replace_path(params, p.name, list(v) if isinstance(v, list) else v)
+            params = load_params(to_mapping(params))
+        except ConfigError as exc:
+            self.get_logger().warning(f"rejected parameter change: {exc}")
+            return SetParametersResult(successful=False, reason=str(exc))
+        old = self.params
+        self.params = params
+        try:
+            self.on_params_changed(old, params)
+        except ConfigError as exc:
+            self.params = old
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def on_params_changed(self, old: SystemParams, new: SystemParams) -> None:
+        """Apply a validated change (subclasses rebuild what depends on it)."""
+
+    # ------------------------------------------------------------------------- diagnostics
+    def count(self, key: str, n: int = 1) -> None:
+        self.counters[key] = self.counters.get(key, 0) + n
+
+    def diagnostic_values(self) -> dict[str, Any]:
+        return {}
+
+    def _publish_diagnostics(self) -> None:
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        st = DiagnosticStatus(
+            level=self.diag_level,
+            name=f"kite_gu/{self.get_name()}",
+            message=self.diag_message,
+            hardware_id="kite_gu",
+        )
+        values = dict(self.counters)
+        values.update(self.diagnostic_values())
+        st.values = [KeyValue(key=k, value=_fmt(v)) for k, v in values.items()]
+        arr.status = [st]
+        self._diag_pub.publish(arr)
+
+    def guarded(self, fn: Callable) -> Callable:
+        """Wrap a callback: an exception is logged and counted, the node stays up."""
+
+        def wrapper(*args):
+            try:
+                return fn(*args)
+            except Exception as exc:  # noqa: BLE001 - a callback must never kill the node
+                self.count("callback_errors")
+                self.diag_level = _ERROR
+                self.diag_message = f"callback error: {exc!r}"
+                self.get_logger().error(f"{fn.__name__}: {exc!r}")
+                self.on_callback_error(exc)
+                return None
+
+        wrapper.__name__ = getattr(fn, "__name__", "callback")
+        return wrapper
+
+    def on_callback_error(self, exc: Exception) -> None:
+        """Publish a safe command (subclasses)."""
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.6g}"
+    return str(v)
+
+
+def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
+    """``main()`` of a node: init, create, spin (EventsExecutor), clean shutdown on SIGINT and
+    SIGTERM; exit code 2 when the parameters are refused."""
+    rclpy.init(args=args)
+    try:
+        node = factory()
+    except SystemExit as exc:
+        rclpy.try_shutdown()
+        return int(exc.code or 0)
+    except Exception:
+        if rclpy.ok():
+            raise
+        return 0  # SIGINT/SIGTERM arrived while the node was being built
+    if os.environ.get("KITE_EXECUTOR", "events") == "single":
+        from rclpy.executors import SingleThreadedExecutor as Executor
+    else:
+        from rclpy.experimental import EventsExecutor as Executor
+
+    executor = Executor()
+    executor.add_node(node)
+    code = 0
+    try:
+        # EventsExecutor.spin() (rclpy 7.1.6) waits without a timeout and then never fires
+        # timers nor sees SIGINT/SIGTERM; spin_once with a finite timeout does both.
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=1.0)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        closer = getattr(node, "close", None)
+        if closer is not None:
+            try:
+                closer()
+            except Exception as exc:  # noqa: BLE001
+                print(f"{node.get_name()}: error while closing: {exc!r}", file=sys.stderr)
+                code = 1
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return code
