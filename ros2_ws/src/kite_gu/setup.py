@@ -26,6 +26,13 @@ setup(
             "cycles = kite_gu.apps.cycles:main",
             "open_loop = kite_gu.apps.open_loop:main",
             "reproduce = kite_gu.apps.reproduce:main",
+            "sim_node = kite_gu.nodes.sim_node:main",
+            "estimator_node = kite_gu.nodes.estimator_node:main",
+            "controller_node = kite_gu.nodes.controller_node:main",
+            "reeling_node = kite_gu.nodes.reeling_node:main",
+            "recorder_node = kite_gu.nodes.recorder_node:main",
+            "replay_node = kite_gu.nodes.replay_node:main",
+            "bag_metrics = kite_gu.apps.bag_metrics:main",
         ],
     },
 )

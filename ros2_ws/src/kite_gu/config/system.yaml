@@ -45,6 +45,7 @@ sim:
   lockstep_deadline: 1.0
   realtime_factor: 1.0
   startup_timeout: 20.0
+  startup_subscribers: 0
   duration: 0.0
   initial: {theta: 0.5, phi: 0.0, r: 50.0, theta_dot: 0.0, phi_dot: 0.0, r_dot: 0.0, delta: 0.0}
 estimator: {angle_jerk_psd: 2.0, angle_noise_std: 0.0035, angle_rate_init_std: 1.0, angle_accel_init_std: 1.0,

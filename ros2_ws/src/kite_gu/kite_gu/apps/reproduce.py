@@ -194,14 +194,17 @@ def fly(overrides: Sequence[tuple[str, Any]], keep_series: bool = False) -> dict
     """
     params = build_params(overrides)
     notes: list[str] = []
-    feedforward = params.control.retraction.feedforward
+    rp = params.control.retraction
+    # the feed-forward the selected controller actually uses
+    feedforward = rp.feedforward if rp.controller == "elevation" else rp.velocity_angle_feedforward
     try:
         res = runner.run(params, duration=run_duration(params))
     except ConfigError as exc:
         if feedforward == "none":
             raise
         notes.append(f"design point refused ({exc}); flown with feedforward 'none'")
-        params = replace_path(params, "control.retraction.feedforward", "none")
+        key = "feedforward" if rp.controller == "elevation" else "velocity_angle_feedforward"
+        params = replace_path(params, f"control.retraction.{key}", "none")
         feedforward = "none"
         res = runner.run(params, duration=run_duration(params))
     if res.design.note and "no equilibrium" in res.design.note:

@@ -458,6 +458,13 @@ class SimParams:
         0.0,
         source="discovery can take about 3 s (docs/interfaces.md)",
     )
+    startup_subscribers: int = param(
+        0,
+        "-",
+        "sim_node waits (up to startup_timeout) until /gu/drums has this many subscribers "
+        "(e.g. estimator, reeling and recorder) so nothing is lost at the start",
+        0,
+    )
     duration: float = param(
         0.0, "s", "sim time after which sim_node stops stepping (0: no limit)", 0.0
     )

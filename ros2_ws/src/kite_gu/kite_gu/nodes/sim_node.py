@@ -1,0 +1,571 @@
+"""sim_node: the simulated ground unit and kite (core/simulator.py) on the ROS graph.
+
+Publishes ``/clock``, the ground-unit samples ``/gu/line_angles``, ``/gu/drums``, ``/gu/wind``
+and the truth ``/sim/kite_odom``, ``/sim/wind``, ``/sim/state``; takes ``/gu/steering_cmd`` and
+``/gu/main_drum_cmd`` (docs/interfaces.md). The step period is ``dt = 1 / control.rate`` (read
+from the parameter file, not a ROS parameter of this node).
+
+Time
+    sim_node owns ``/clock`` and never uses sim time itself: start-up waits and deadlines are
+    wall-clock (steady) times. Step ``k`` is stamped ``t_k = k * dt`` in whole nanoseconds
+    (``k * round(1e9 dt)``), so ``/clock`` advances by exactly the same number of nanoseconds
+    each step. Samples fall due only at step ends, so every sample carries the stamp of its
+    step.
+
+Start-up
+    Both modes first wait (wall, at most ``sim.startup_timeout``) until each command topic has
+    a publisher, ``/gu/line_angles`` and ``/gu/drums`` each have a matched subscriber, and every
+    subscriber the graph shows on a topic of this node is matched by its publisher (so the
+    first samples are not lost to discovery). After the timeout it starts anyway, with a
+    warning.
+
+Lockstep (``sim.mode: lockstep``)
+    At start it publishes ``/clock = 0`` and the truth at ``t = 0``, then integrates the first
+    period at once with the commands the in-process runner starts with (``delta_ref = 0``,
+    torque ``control.reeling.torque_min``): there are no samples at ``t = 0`` for anyone to
+    answer (the sensors' first samples fall at ``t = dt``). From ``k = 1`` on each step
+    publishes ``/clock = t_k``, the samples due at ``t_k`` and the truth, then waits for
+    ``/gu/steering_cmd`` **and** ``/gu/main_drum_cmd`` stamped ``t_k`` (integer nanoseconds).
+    The second of them steps the simulator at once, inside its callback, and publishes step
+    ``k + 1``; no sleeping in the loop. A wall timer checks the deadline: when
+    ``sim.lockstep_deadline`` has passed since step ``k`` was published, the step goes on with
+    the last valid command received on each topic that did not answer (any stamp), counting
+    ``missed_deadlines`` and ``missed_<topic>``. Commands with other stamps do not count for
+    the handshake (``late_commands``) but become the last commands received.
+
+Real time (``sim.mode: realtime``)
+    A wall timer with period ``dt / sim.realtime_factor`` steps the simulator with the latest
+    valid commands; it never waits.
+
+A malformed command (wrong joint names or array lengths, a non-finite value) is rejected,
+counted (``rejected_commands``, ``rejected_<topic>``) and never applied. Stepping stops when
+``sim.duration > 0`` is reached (after publishing the step at ``t = duration``) or when the
+simulator ends the run (crash: an error is logged, ``/diagnostics`` goes to ERROR with the
+reason at once); the node stays up. Same seed and parameters give the same truth stream in
+lockstep, as the commands of each step are the ones computed for that step.
+
+Speed: building rclpy messages costs more than a physics step, so the outgoing messages are
+CDR templates with the stamp and the float64 fields patched in place (published as bytes),
+and the commands are read straight from their CDR bytes; anything the fast parser does not
+take goes through the full decoder and ``interface.check_joint_state``, which also words the
+reason for a rejection.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+import sys
+import time
+from collections.abc import Sequence
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import Vector3Stamped
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+
+from kite_gu.core.errors import ConfigError, SimulationEnded
+from kite_gu.core.params import SystemParams
+from kite_gu.core.sensors import Measurements
+from kite_gu.core.simulator import Commands, Simulator, Truth
+from kite_gu.ros import interface as itf
+from kite_gu.ros.node_base import KiteNode, run_node
+
+SECTIONS = (
+    "wing",
+    "tether",
+    "environment",
+    "actuator",
+    "main_drum",
+    "steering_drums",
+    "wind",
+    "sensors",
+    "sim",
+)
+#: Parameters that may change while the node runs; everything else is read at start.
+RUNTIME_PARAMS = ("lockstep_deadline", "realtime_factor", "duration")
+_POLL = 0.05  # [s] wall period of the start-up / deadline checks (at most)
+_NAN = math.nan
+_OK, _WARN, _ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+
+
+# ------------------------------------------------------------------------------ wire level
+# Building a message and converting it for publish() costs more than the physics of a step,
+# so the published messages are CDR templates patched in place, and the commands are parsed
+# straight from their CDR bytes (falling back to the full decoder for anything unusual).
+_CDR_LE = b"\x00\x01"  # encapsulation header: plain CDR, little endian
+_U32 = struct.Struct("<I")
+_STAMP = struct.Struct("<iI")
+_SENT_SEC, _SENT_NSEC = 0x5EC0_5EC0, 987_654_321  # sentinel stamp of the templates
+
+
+def _sentinels(start: int, n: int) -> list[float]:
+    """Distinct float64 markers for the fields a template patches."""
+    return [1e300 * (1.0 + (start + i) / 1024.0) for i in range(n)]
+
+
+def _find(data: bytes, pattern: bytes, what: str) -> int:
+    if data.count(pattern) != 1:
+        raise RuntimeError(f"cannot locate {what} in the serialized template")
+    return data.index(pattern)
+
+
+class _Wire:
+    """Serialized message of a fixed layout; the stamp and runs of float64 fields are patched.
+
+    Parameters
+    ----------
+    msg
+        the message with ``header.stamp`` (or ``clock``) set to the sentinel stamp and each
+        patched run of ``n`` float64 set to ``_sentinels(start, n)``.
+    runs : sequence of (int, int)
+        ``(start, n)`` of each run, in the order :meth:`encode` takes them.
+    """
+
+    __slots__ = ("buf", "stamp_at", "runs")
+
+    def __init__(self, msg, runs: Sequence[tuple[int, int]] = ()):
+        data = serialize_message(msg)
+        if data[:2] != _CDR_LE:
+            raise RuntimeError("serialized messages are not little-endian CDR")
+        self.buf = bytearray(data)
+        self.stamp_at = _find(data, _STAMP.pack(_SENT_SEC, _SENT_NSEC), "the stamp")
+        self.runs = []
+        for start, n in runs:
+            packer = struct.Struct(f"<{n}d")
+            at = _find(data, packer.pack(*_sentinels(start, n)), f"float64 run {start}+{n}")
+            self.runs.append((packer, at))
+
+    def encode(self, sec: int, nsec: int, *values: Sequence[float]) -> bytes:
+        buf = self.buf
+        _STAMP.pack_into(buf, self.stamp_at, sec, nsec)
+        for (packer, at), v in zip(self.runs, values, strict=True):
+            packer.pack_into(buf, at, *v)
+        return bytes(buf)
+
+
+def _joint_template(names: tuple[str, ...], arrays: int, frame_id: str = "") -> JointState:
+    msg = JointState()
+    msg.header.stamp = Time(sec=_SENT_SEC, nanosec=_SENT_NSEC)
+    msg.header.frame_id = frame_id
+    msg.name = list(names)
+    n = len(names)
+    for i, key in enumerate(("position", "velocity", "effort")[:arrays]):
+        setattr(msg, key, _sentinels(i * n, n))
+    return msg
+
+
+def _vector_template(frame_id: str) -> Vector3Stamped:
+    msg = Vector3Stamped()
+    msg.header.stamp = Time(sec=_SENT_SEC, nanosec=_SENT_NSEC)
+    msg.header.frame_id = frame_id
+    msg.vector.x, msg.vector.y, msg.vector.z = _sentinels(0, 3)
+    return msg
+
+
+def _odom_template() -> Odometry:
+    msg = Odometry()
+    msg.header.stamp = Time(sec=_SENT_SEC, nanosec=_SENT_NSEC)
+    msg.header.frame_id = "gu"
+    msg.child_frame_id = "kite"
+    p, v = msg.pose.pose.position, msg.twist.twist.linear
+    p.x, p.y, p.z = _sentinels(0, 3)
+    v.x, v.y, v.z = _sentinels(3, 3)
+    return msg
+
+
+def parse_joint_state(data: bytes) -> tuple[int, tuple[str, ...], tuple[tuple[float, ...], ...]]:
+    """Stamp [ns], names and (position, velocity, effort) of a little-endian CDR JointState.
+
+    Raises ``ValueError`` (or ``struct.error``, ``UnicodeDecodeError``) on anything else; the
+    caller then falls back to ``deserialize_message``.
+    """
+    if data[:2] != _CDR_LE:
+        raise ValueError("not little-endian CDR")
+    b = 4  # CDR alignment is relative to the end of the encapsulation header
+    sec, nsec = _STAMP.unpack_from(data, b)
+    p = 8
+    (n,) = _U32.unpack_from(data, b + p)
+    p += 4 + n  # frame_id
+    p = (p + 3) & ~3
+    (count,) = _U32.unpack_from(data, b + p)
+    p += 4
+    if count > 64:
+        raise ValueError("too many names")
+    names = []
+    for _ in range(count):
+        p = (p + 3) & ~3
+        (n,) = _U32.unpack_from(data, b + p)
+        p += 4
+        if n < 1 or b + p + n > len(data):
+            raise ValueError("bad string")
+        names.append(data[b + p : b + p + n - 1].decode())
+        p += n
+    arrays = []
+    for _ in range(3):
+        p = (p + 3) & ~3
+        (count,) = _U32.unpack_from(data, b + p)
+        p += 4
+        if count:
+            if count > 64:
+                raise ValueError("array too long")
+            p = (p + 7) & ~7
+            arrays.append(struct.unpack_from(f"<{count}d", data, b + p))
+            p += 8 * count
+        else:
+            arrays.append(())
+    return sec * 1_000_000_000 + nsec, tuple(names), tuple(arrays)
+
+
+class SimNode(KiteNode):
+    """The simulator as a node (see the module docstring for the protocol)."""
+
+    def __init__(self) -> None:
+        super().__init__("sim_node", SECTIONS)
+        p = self.params
+        self.mode = p.sim.mode
+        self.dt = 1.0 / p.control.rate
+        self.dt_ns = int(round(self.dt * 1e9))
+        self.r_drum = p.main_drum.radius
+        self.sim = Simulator(p)
+        self.wall = Clock(clock_type=ClockType.STEADY_TIME)
+
+        # --- publishers
+        q = itf.STREAM_QOS
+        self.pub_clock = self.create_publisher(ClockMsg, itf.CLOCK, itf.CLOCK_QOS)
+        self.pub_angles = self.create_publisher(JointState, itf.LINE_ANGLES, q)
+        self.pub_drums = self.create_publisher(JointState, itf.DRUMS, q)
+        self.pub_wind = self.create_publisher(Vector3Stamped, itf.WIND, q)
+        self.pub_odom = self.create_publisher(Odometry, itf.SIM_ODOM, q)
+        self.pub_sim_wind = self.create_publisher(Vector3Stamped, itf.SIM_WIND, q)
+        self.pub_state = self.create_publisher(JointState, itf.SIM_STATE, q)
+        n_state = len(itf.SIM_STATE_NAMES)
+        self.w_clock = _Wire(ClockMsg(clock=Time(sec=_SENT_SEC, nanosec=_SENT_NSEC)))
+        self.w_angles = _Wire(_joint_template(itf.LINE_ANGLE_NAMES, 1), [(0, 2)])
+        self.w_drums = _Wire(_joint_template(itf.DRUM_NAMES, 3), [(0, 3), (3, 3), (6, 3)])
+        self.w_wind = _Wire(_vector_template("gu"), [(0, 3)])
+        self.w_odom = _Wire(_odom_template(), [(0, 3), (3, 3)])
+        self.w_sim_wind = _Wire(_vector_template("gu"), [(0, 3)])
+        self.w_state = _Wire(
+            _joint_template(itf.SIM_STATE_NAMES, 2), [(0, n_state), (n_state, n_state)]
+        )
+        self.nan_rates = [_NAN] * (n_state - 5)
+        self.force = _NAN  # last load-cell sample [N]
+
+        # --- commands: last valid value per topic, and the value for the pending step
+        self.last_delta = 0.0
+        self.last_torque = float(p.control.reeling.torque_min)
+        self.step_delta: float | None = None
+        self.step_torque: float | None = None
+        self.create_subscription(
+            JointState, itf.STEERING_CMD, self.guarded(self._on_steering), itf.STREAM_QOS, raw=True
+        )
+        self.create_subscription(
+            JointState,
+            itf.MAIN_DRUM_CMD,
+            self.guarded(self._on_main_drum),
+            itf.STREAM_QOS,
+            raw=True,
+        )
+
+        # --- loop state
+        self.k = 0  # index of the last published step (t_k = k dt)
+        self.t_k_ns = 0
+        self.state = "waiting"  # waiting -> running -> ended
+        self.ended = ""
+        self.crashed = False
+        self.deadline = math.inf  # wall [s, monotonic] of the pending step's deadline
+        self.t_wall_start = time.monotonic()
+        self.t_wall_run = math.nan  # wall time stepping began
+        self.t_wall_end = math.nan
+        self.startup_warning = ""
+        self.step_timer = None
+        self.check_timer = self.create_timer(
+            self._check_period(p), self.guarded(self._on_check), clock=self.wall
+        )
+        self.get_logger().info(
+            f"{self.mode} at {p.control.rate:g} Hz (dt {self.dt:g} s), seed {p.sim.seed}; "
+            f"waiting up to {p.sim.startup_timeout:g} s for the command publishers"
+        )
+
+    # ---------------------------------------------------------------------------- params
+    @staticmethod
+    def _check_period(p: SystemParams) -> float:
+        return min(_POLL, max(1e-3, 0.2 * p.sim.lockstep_deadline))
+
+    def on_params_changed(self, old: SystemParams, new: SystemParams) -> None:
+        for section in SECTIONS:
+            a, b = getattr(old, section), getattr(new, section)
+            if a == b:
+                continue
+            if section != "sim":
+                raise ConfigError(f"sim_node: {section}.* is read at start only")
+            for f in a.__dataclass_fields__:
+                if getattr(a, f) != getattr(b, f) and f not in RUNTIME_PARAMS:
+                    raise ConfigError(f"sim_node: sim.{f} is read at start only")
+        if new.sim.lockstep_deadline != old.sim.lockstep_deadline:
+            self.check_timer.timer_period_ns = int(self._check_period(new) * 1e9)
+        if new.sim.realtime_factor != old.sim.realtime_factor and self.step_timer is not None:
+            self.step_timer.timer_period_ns = int(self.dt / new.sim.realtime_factor * 1e9)
+
+    # -------------------------------------------------------------------------- commands
+    def _reject(self, topic: str, why: str) -> None:
+        self.count("rejected_commands")
+        self.count(f"rejected_{topic}")
+        self.diag_message = f"rejected {topic}: {why}"
+        self.get_logger().warning(f"rejected {topic}: {why}", throttle_duration_sec=1.0)
+
+    def _command(
+        self, data: bytes, topic: str, names: tuple[str, ...], which: int
+    ) -> tuple[int, float] | None:
+        """Stamp [ns] and value (``position[0]``: which = 0, ``effort[0]``: 2) of a command,
+        or ``None`` after rejecting it."""
+        try:
+            ns, got, arrays = parse_joint_state(data)
+        except (ValueError, struct.error, UnicodeDecodeError):
+            got = None
+        if got == names:
+            a = arrays[which]
+            if (
+                len(a) == 1
+                and all(len(x) < 2 for x in arrays)
+                and all(math.isfinite(v) for x in arrays for v in x)
+            ):
+                return ns, a[0]
+        # Malformed (or an encoding the fast parser does not read): the full decoder says why.
+        try:
+            msg = deserialize_message(data, JointState)
+        except Exception as exc:  # noqa: BLE001 - whatever the decoder refuses
+            self._reject(topic, f"cannot decode: {exc!r}")
+            return None
+        c = itf.check_joint_state(msg, names, need_position=which == 0, need_effort=which == 2)
+        if not c.ok:
+            self._reject(topic, c.error)
+            return None
+        values = (c.position, c.velocity, c.effort)
+        if not all(math.isfinite(v) for x in values for v in x):
+            self._reject(topic, f"non-finite value in {values}")
+            return None
+        return itf.stamp_ns(msg.header.stamp), values[which][0]
+
+    def _on_steering(self, data: bytes) -> None:
+        cmd = self._command(data, "steering_cmd", itf.STEERING_NAMES, 0)
+        if cmd is None:
+            return
+        ns, self.last_delta = cmd
+        if self.state == "running" and self.mode == "lockstep" and self.step_delta is None:
+            if ns == self.t_k_ns:
+                self.step_delta = self.last_delta
+                if self.step_torque is not None:
+                    self._lockstep_advance()
+                return
+            self.count("late_commands")
+
+    def _on_main_drum(self, data: bytes) -> None:
+        cmd = self._command(data, "main_drum_cmd", itf.MAIN_DRUM_NAMES, 2)
+        if cmd is None:
+            return
+        ns, self.last_torque = cmd
+        if self.state == "running" and self.mode == "lockstep" and self.step_torque is None:
+            if ns == self.t_k_ns:
+                self.step_torque = self.last_torque
+                if self.step_delta is not None:
+                    self._lockstep_advance()
+                return
+            self.count("late_commands")
+
+    # ------------------------------------------------------------------------------ loop
+    def _ready(self) -> tuple[bool, str]:
+        """Whether the graph is ready to start, else what is missing."""
+        missing = [t for t in (itf.STEERING_CMD, itf.MAIN_DRUM_CMD) if self.count_publishers(t) < 1]
+        if missing:
+            return False, "no publisher on " + ", ".join(missing)
+        for pub in (self.pub_angles, self.pub_drums):
+            if pub.get_subscription_count() < 1:
+                return False, f"no subscriber on {pub.topic_name}"
+        want = self.params.sim.startup_subscribers  # e.g. estimator, reeling and recorder
+        if self.pub_drums.get_subscription_count() < want:
+            return False, f"fewer than {want} subscribers on {self.pub_drums.topic_name}"
+        pubs = (
+            self.pub_clock,
+            self.pub_angles,
+            self.pub_drums,
+            self.pub_wind,
+            self.pub_odom,
+            self.pub_sim_wind,
+            self.pub_state,
+        )
+        for pub in pubs:
+            if pub.get_subscription_count() < self.count_subscribers(pub.topic_name):
+                return False, f"subscribers on {pub.topic_name} not matched yet"
+        return True, ""
+
+    def _on_check(self) -> None:
+        """Wall timer: start-up, and the lockstep deadline."""
+        now = time.monotonic()
+        if self.state == "waiting":
+            ok, why = self._ready()
+            if not ok:
+                if now - self.t_wall_start < self.params.sim.startup_timeout:
+                    return
+                self.startup_warning = why
+                self.get_logger().warning(
+                    f"starting after sim.startup_timeout = {self.params.sim.startup_timeout:g} s:"
+                    f" {why}"
+                )
+            self._start()
+        elif self.state == "running" and self.mode == "lockstep" and now >= self.deadline:
+            self.count("missed_deadlines")
+            if self.step_delta is None:
+                self.count("missed_steering_cmd")
+            if self.step_torque is None:
+                self.count("missed_main_drum_cmd")
+            self._lockstep_advance()
+
+    def _start(self) -> None:
+        self.state = "running"
+        self.t_wall_run = time.monotonic()
+        self.get_logger().info("starting")
+        self._publish(self.sim.truth, None)  # t = 0: /clock and the truth
+        if self.mode == "lockstep":
+            self._lockstep_advance()  # the first period with the default commands
+        else:
+            period = self.dt / self.params.sim.realtime_factor
+            self.step_timer = self.create_timer(
+                period, self.guarded(self._realtime_step), clock=self.wall
+            )
+
+    def _lockstep_advance(self) -> None:
+        d = self.last_delta if self.step_delta is None else self.step_delta
+        tq = self.last_torque if self.step_torque is None else self.step_torque
+        self.step_delta = self.step_torque = None
+        if self._step(d, tq):
+            self.deadline = time.monotonic() + self.params.sim.lockstep_deadline
+
+    def _realtime_step(self) -> None:
+        if self.state == "running":
+            self._step(self.last_delta, self.last_torque)
+
+    def _step(self, delta_ref: float, torque: float) -> bool:
+        """Integrate one period and publish step ``k + 1``; whether to go on."""
+        try:
+            truth, meas = self.sim.step(Commands(delta_ref, torque), self.dt)
+        except SimulationEnded as exc:
+            self._end(exc.reason, crashed=True)
+            return False
+        self.k += 1
+        self.t_k_ns = self.k * self.dt_ns
+        self._publish(truth, meas)
+        duration = self.params.sim.duration
+        if duration > 0.0 and self.t_k_ns >= int(round(duration * 1e9)) - self.dt_ns // 2:
+            self._end("duration", crashed=False)
+            return False
+        return True
+
+    def _end(self, reason: str, crashed: bool) -> None:
+        self.state = "ended"
+        self.ended = reason
+        self.crashed = crashed
+        self.deadline = math.inf
+        self.t_wall_end = time.monotonic()
+        if self.step_timer is not None:
+            self.step_timer.cancel()
+        t = self.t_k_ns * 1e-9
+        if crashed:
+            self.diag_level = _ERROR
+            self.diag_message = f"simulation ended: {reason}"
+            self.get_logger().error(
+                f"simulation ended after t = {t:.3f} s (step {self.k}): {reason}; not stepping"
+            )
+        else:
+            self.diag_message = f"done: sim.duration = {t:g} s reached"
+            self.get_logger().info(f"sim.duration reached at t = {t:.3f} s (step {self.k})")
+        self._publish_diagnostics()
+
+    # --------------------------------------------------------------------------- publish
+    def _publish(self, tr: Truth, meas: Measurements | None) -> None:
+        """``/clock``, the samples due and the truth of step ``k``."""
+        sec, nsec = divmod(self.t_k_ns, 1_000_000_000)
+        self.pub_clock.publish(self.w_clock.encode(sec, nsec))
+        if meas is not None:
+            if meas.load_cell is not None:
+                self.force = meas.load_cell.force
+            s = meas.line_angles
+            if s is not None:
+                self.pub_angles.publish(self.w_angles.encode(sec, nsec, (s.phi, s.theta)))
+            s = meas.anemometer
+            if s is not None:
+                self.pub_wind.publish(self.w_wind.encode(sec, nsec, s.velocity()))
+            s = meas.drums
+            if s is not None:
+                effort = (self.force, _NAN, _NAN)
+                self.pub_drums.publish(self.w_drums.encode(sec, nsec, s.lengths, s.speeds, effort))
+        # truth
+        self.pub_odom.publish(self.w_odom.encode(sec, nsec, tr.position, tr.velocity))
+        self.pub_sim_wind.publish(self.w_sim_wind.encode(sec, nsec, tr.wind_at_kite))
+        position = (
+            tr.theta,
+            tr.phi,
+            tr.r,
+            tr.line_released,
+            tr.delta,
+            tr.line_force,
+            tr.motor_torque,
+            tr.motor_torque * tr.reel_speed / self.r_drum,
+            tr.apparent_wind,
+            tr.alpha,
+            tr.c_l,
+            tr.c_l / tr.c_d_eq if tr.c_d_eq > 0.0 else _NAN,
+            1.0 if tr.taut else 0.0,
+        )
+        rates = [tr.theta_dot, tr.phi_dot, tr.r_dot, tr.reel_speed, tr.delta_dot]
+        self.pub_state.publish(self.w_state.encode(sec, nsec, position, rates + self.nan_rates))
+
+    # ------------------------------------------------------------------------ diagnostics
+    def _publish_diagnostics(self) -> None:
+        if self.state == "ended" and self.crashed:
+            self.diag_level = _ERROR
+        elif self.startup_warning or self.counters.keys() & {
+            "missed_deadlines",
+            "rejected_commands",
+            "callback_errors",
+        }:
+            self.diag_level = _WARN
+            if self.diag_message == "ok" and self.startup_warning:
+                self.diag_message = f"started without: {self.startup_warning}"
+        else:
+            self.diag_level = _OK
+        super()._publish_diagnostics()
+
+    def real_time_factor(self) -> float:
+        """Sim seconds per wall second since stepping began (NaN before)."""
+        if math.isnan(self.t_wall_run):
+            return _NAN
+        end = self.t_wall_end if self.state == "ended" else time.monotonic()
+        wall = end - self.t_wall_run
+        return self.t_k_ns * 1e-9 / wall if wall > 0.0 else _NAN
+
+    def diagnostic_values(self) -> dict:
+        values = {
+            "mode": self.mode,
+            "state": self.state,
+            "steps": self.k,
+            "sim_time": self.t_k_ns * 1e-9,
+            "real_time_factor": self.real_time_factor(),
+            "ended": self.ended,
+        }
+        for key in ("missed_deadlines", "rejected_commands"):
+            values.setdefault(key, self.counters.get(key, 0))
+        return values
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(SimNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
