@@ -26,6 +26,7 @@ sign, so one law serves both sides.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -139,9 +140,18 @@ class ElevationDesign:
     note: str
 
     def feedforward(self, r: float) -> float:
-        if not self.lengths:
+        """``delta_eq`` at line length ``r`` [m], linear between the design lengths and held
+        beyond them (plain Python: this runs every control period)."""
+        xs, ys = self.lengths, self.delta_eq
+        if not xs:
             return 0.0
-        return float(np.interp(r, self.lengths, self.delta_eq))
+        if r <= xs[0]:
+            return ys[0]
+        if r >= xs[-1]:
+            return ys[-1]
+        i = bisect.bisect_right(xs, r)
+        x0, x1 = xs[i - 1], xs[i]
+        return ys[i - 1] + (ys[i] - ys[i - 1]) * (r - x0) / (x1 - x0)
 
 
 def design_elevation(params: SystemParams) -> ElevationDesign:

@@ -115,16 +115,15 @@ def run(
     theta_ref = params.control.theta_ref
 
     names = [s[0] for s in SERIES]
-    buf = np.full((n_max, len(names)), np.nan)
+    rows: list[tuple] = []
     col = {n: i for i, n in enumerate(names)}
 
     cmd = Commands(0.0, reel.rp.torque_min)
     speed = force = math.nan
     ended = "duration"
-    k = 0
     done_code = PHASE_CODE[ctl.DONE]
     pc = PHASE_CODE
-    for k in range(n_max):
+    for _ in range(n_max):
         try:
             tr, meas = sim.step(cmd, dt)
         except SimulationEnded as exc:
@@ -140,48 +139,48 @@ def run(
         ro = reel.update(t, out.phase, speed, force, out.reel_in_scale)
         cmd = Commands(out.delta_ref, ro.torque)
         w = tr.wind_at_kite
-        row = buf[k]
-        row[0] = t
-        row[1] = pc[out.phase]
-        row[2] = tr.theta
-        row[3] = tr.phi
-        row[4] = tr.r
-        row[5] = tr.reel_speed
-        row[6] = tr.line_force
-        row[7] = tr.motor_torque
-        row[8] = tr.motor_torque * tr.reel_speed / r_d
-        row[9] = tr.delta
-        row[10] = out.delta_ref
-        row[11] = ro.torque
-        row[12] = e.theta
-        row[13] = e.phi
-        row[14] = e.theta_dot
-        row[15] = e.gamma
-        row[16] = e.gamma_r
-        row[17] = out.gamma_ref
-        row[18] = e.phi_w
-        row[19] = math.atan2(w[1], w[0])
-        row[20] = math.hypot(w[0], w[1])
-        row[21] = e.wind_speed_anemometer
-        row[22] = tr.apparent_wind
-        row[23] = theta_ref
-        row[24] = tr.r_dot
-        ct = math.cos(tr.theta)
-        row[25] = (
-            w[0] * ct * math.cos(tr.phi) + w[1] * ct * math.sin(tr.phi) + w[2] * math.sin(tr.theta)
+        th, ph = tr.theta, tr.phi
+        ct, st = math.cos(th), math.sin(th)
+        code = pc[out.phase]
+        rows.append(
+            (
+                t,
+                code,
+                th,
+                ph,
+                tr.r,
+                tr.reel_speed,
+                tr.line_force,
+                tr.motor_torque,
+                tr.motor_torque * tr.reel_speed / r_d,
+                tr.delta,
+                out.delta_ref,
+                ro.torque,
+                e.theta,
+                e.phi,
+                e.theta_dot,
+                e.gamma,
+                e.gamma_r,
+                out.gamma_ref,
+                e.phi_w,
+                math.atan2(w[1], w[0]),
+                math.hypot(w[0], w[1]),
+                e.wind_speed_anemometer,
+                tr.apparent_wind,
+                theta_ref,
+                tr.r_dot,
+                (w[0] * math.cos(ph) + w[1] * math.sin(ph)) * ct + w[2] * st,
+                tr.r * math.hypot(tr.theta_dot, ct * tr.phi_dot),
+                tr.c_l,
+                tr.c_l / tr.c_d_eq if tr.c_d_eq > 0.0 else math.nan,
+            )
         )
-        row[26] = tr.r * math.hypot(tr.theta_dot, ct * tr.phi_dot)
-        row[27] = tr.c_l
-        row[28] = tr.c_l / tr.c_d_eq if tr.c_d_eq > 0.0 else math.nan
-        if stop_when_done and row[1] == done_code:
+        if stop_when_done and code == done_code:
             ended = "cycles"
-            k += 1
             break
-    else:
-        k = n_max
-    if ended not in ("cycles", "duration"):
-        pass  # k rows were filled before the failing step
-    series = {n: buf[:k, i].copy() for n, i in col.items()}
+    k = len(rows)  # a failing step records nothing: the rows end at the last valid state
+    data = np.array(rows, dtype=np.float64).reshape(k, len(names))
+    series = {n: data[:, i].copy() for n, i in col.items()}
     phases = np.asarray(ctl.PHASES, dtype=object)[series["phase"].astype(int)] if k else []
     cycles = cycle_metrics(
         series["t"],
