@@ -27,6 +27,14 @@ from kite_gu.core.metrics import cycle_metrics, format_table
 from kite_gu.ros import interface as itf
 
 
+def _msg_class(msgtype: str):
+    """Python class of ``pkg/msg/Name``."""
+    import importlib
+
+    pkg, _, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
 def _stamp(msg) -> int:
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
@@ -34,6 +42,7 @@ def _stamp(msg) -> int:
 def read_run(path: str | Path) -> dict:
     """Series (numpy arrays joined on the stamps both truth and controller have) and the last
     sim_node diagnostics of a bag."""
+    from rclpy.serialization import deserialize_message
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
@@ -57,7 +66,9 @@ def read_run(path: str | Path) -> dict:
             if c.topic in (itf.SIM_STATE, itf.SIM_WIND, itf.CONTROLLER_STATE, itf.DIAGNOSTICS)
         ]
         for conn, _, raw in reader.messages(connections=wanted):
-            msg = reader.deserialize(raw, conn.msgtype)
+            # rclpy's own CDR decoder: rosbags 0.11 refuses some JointStates with empty arrays
+            # that Fast DDS wrote with alignment padding ("CDR message size mismatch")
+            msg = deserialize_message(bytes(raw), _msg_class(conn.msgtype))
             if conn.topic == itf.SIM_STATE:
                 if tuple(msg.name) != names_state:
                     continue
