@@ -10,6 +10,15 @@ invalid estimates are handled by the supervisor (``safe`` phase after its timeou
 The elevation controller's design (gains, ``delta_eq`` schedule) is computed at start from the
 configuration (the controller's model of the wing, ``config``); a configuration without a
 static position at the design point is refused at start.
+
+Speed (kite_gu.ros.fastmsg): the estimate is read from its raw bytes when it has the layout
+estimator_node publishes; anything else is decoded in full and checked as before. The
+steering command and the state are serialized templates (one per mode for the state) with
+the stamp and values patched in place, published as bytes.
+
+Start-up in lockstep (``use_sim_time``): ``/estimator/estimate`` is subscribed once
+``/gu/steering_cmd`` is matched to the ground unit (a subscriber that publishes
+``/gu/line_angles``), at most 10 s after start (``fastmsg.when_connected``).
 """
 
 from __future__ import annotations
@@ -17,14 +26,52 @@ from __future__ import annotations
 import math
 import sys
 
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from kite_gu.core import control as ctl
 from kite_gu.core.errors import ConfigError
-from kite_gu.nodes.estimator_node import estimate_from_message
+from kite_gu.core.estimator import Estimate
+from kite_gu.nodes.estimator_node import (
+    ESTIMATE_READER,
+    estimate_from_arrays,
+    estimate_from_message,
+)
+from kite_gu.ros import fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
+
+_N_STATE = len(itf.CONTROLLER_NAMES)
+
+
+def state_values(out: ctl.ControlOutput, k: tuple[float, float]) -> tuple[float, ...]:
+    """``/controller/state`` positions (``interface.CONTROLLER_NAMES``) of a control step."""
+    return (
+        out.delta_ref,
+        out.gamma_ref,
+        out.error,
+        out.theta_ref,
+        out.target_phi,
+        out.target_theta,
+        out.side,
+        float(out.cycle),
+        out.feedforward,
+        k[0],
+        k[1],
+        float(ctl.PHASES.index(out.phase)),
+    )
+
+
+def state_message(out: ctl.ControlOutput, t: float, k: tuple[float, float]) -> JointState:
+    """``/controller/state`` at ``t`` [s] as a message (the mode in ``header.frame_id``)."""
+    msg = itf.joint_state(t, itf.CONTROLLER_NAMES, state_values(out, k))
+    msg.header.frame_id = out.mode
+    return msg
+
+
+def _state_wire(mode: str) -> fastmsg.Wire:
+    return fastmsg.joint_wire(itf.CONTROLLER_NAMES, mode, position=_N_STATE)
 
 
 class ControllerNode(KiteNode):
@@ -37,13 +84,21 @@ class ControllerNode(KiteNode):
         self.pub_cmd = self.create_publisher(JointState, itf.STEERING_CMD, itf.STREAM_QOS)
         self.pub_state = self.create_publisher(JointState, itf.CONTROLLER_STATE, itf.STREAM_QOS)
         self.pub_phase = self.create_publisher(String, itf.PHASE, itf.LATCHED_QOS)
-        self.create_subscription(
-            JointState, itf.ESTIMATE, self.guarded(self._on_estimate), itf.STREAM_QOS
-        )
+        self._cmd_wire = fastmsg.joint_wire(itf.STEERING_NAMES, position=1)
+        self._state_wires = fastmsg.WireCache(_state_wire)
         self._phase = ""
         self._publish_phase(self.sup.phase)
         self.last: ctl.ControlOutput | None = None
         self._last_stamp = None
+        # in lockstep, the estimates once the command reaches the ground unit
+        self._start_timer = fastmsg.when_connected(
+            self, self.pub_cmd, itf.LINE_ANGLES, self._subscribe_inputs
+        )
+
+    def _subscribe_inputs(self) -> None:
+        self.create_subscription(
+            JointState, itf.ESTIMATE, self.guarded(self._on_estimate), itf.STREAM_QOS, raw=True
+        )
 
     def on_params_changed(self, old, new) -> None:
         if new.control == old.control:
@@ -62,37 +117,43 @@ class ControllerNode(KiteNode):
             self.pub_phase.publish(String(data=phase))
             self.get_logger().info(f"phase: {phase}")
 
-    def _on_estimate(self, msg: JointState) -> None:
-        est = estimate_from_message(msg)
+    def _on_estimate(self, data: bytes) -> None:
+        r = ESTIMATE_READER.read(data)
+        if r is None:
+            return self._on_estimate_slow(data)
+        sec, nsec, frame_id, p, v, a = r
+        self._control(sec, nsec, estimate_from_arrays(sec + nsec * 1e-9, frame_id, p, v, a))
+
+    def _on_estimate_slow(self, data: bytes) -> None:
+        """Anything the fast reader does not take: the full decoder and the checks."""
+        try:
+            msg = deserialize_message(data, JointState)
+        except Exception:  # noqa: BLE001 - whatever the decoder refuses is malformed
+            msg = None
+        est = estimate_from_message(msg) if msg is not None else None
         if est is None:
             self.count("rejected estimates")
             self.diag_message = "rejected a malformed estimate"
-            self._send(msg.header.stamp, 0.0)
+            if msg is not None:
+                self._send(msg.header.stamp.sec, msg.header.stamp.nanosec, 0.0)
+            else:
+                stamp = fastmsg.read_stamp(data)
+                if stamp is not None:
+                    self._send(*stamp, 0.0)
             return
+        self._control(msg.header.stamp.sec, msg.header.stamp.nanosec, est)
+
+    def _control(self, sec: int, nsec: int, est: Estimate) -> None:
+        """One control step: the command stamped ``sec, nsec`` (the estimate's), the state."""
         out = self.sup.update(est.t, est)
         self.last = out
-        self._send(msg.header.stamp, out.delta_ref)
-        k1, k2 = self.sup.design.k
-        state = itf.joint_state(
-            est.t,
-            itf.CONTROLLER_NAMES,
-            [
-                out.delta_ref,
-                out.gamma_ref,
-                out.error,
-                out.theta_ref,
-                out.target_phi,
-                out.target_theta,
-                out.side,
-                float(out.cycle),
-                out.feedforward,
-                k1,
-                k2,
-                float(ctl.PHASES.index(out.phase)),
-            ],
-        )
-        state.header.frame_id = out.mode
-        self.pub_state.publish(state)
+        self._send(sec, nsec, out.delta_ref)
+        k = self.sup.design.k
+        w = self._state_wires.get(out.mode)
+        if w is None:
+            self.pub_state.publish(state_message(out, est.t, k))
+        else:
+            self.pub_state.publish(w.encode(*fastmsg.split_stamp(est.t), state_values(out, k)))
         self._publish_phase(out.phase)
         self.count("commands")
         if out.phase == ctl.SAFE:
@@ -100,14 +161,10 @@ class ControllerNode(KiteNode):
         elif self.diag_level != 2:
             self.diag_level, self.diag_message = 0, "ok"
 
-    def _send(self, stamp, delta_ref: float) -> None:
+    def _send(self, sec: int, nsec: int, delta_ref: float) -> None:
         if not math.isfinite(delta_ref):
             delta_ref = 0.0
-        msg = JointState()
-        msg.header.stamp = stamp
-        msg.name = list(itf.STEERING_NAMES)
-        msg.position = [float(delta_ref)]
-        self.pub_cmd.publish(msg)
+        self.pub_cmd.publish(self._cmd_wire.encode(sec, nsec, (float(delta_ref),)))
 
     def diagnostic_values(self) -> dict:
         o = self.last

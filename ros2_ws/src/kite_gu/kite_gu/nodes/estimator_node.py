@@ -5,11 +5,24 @@ and ``/estimator/wind`` (docs/interfaces.md). One estimator update per stamp: wh
 angles and the drums of the same stamp have both arrived (lockstep delivers both every
 period), or, if one stream runs ahead, as soon as a newer stamp shows the other will not come.
 Anemometer samples are queued and fused by the first update at or after their stamp. The
-load-cell force travels as ``effort[0]`` of ``/gu/drums``.
+load-cell force travels as ``effort[0]`` of ``/gu/drums`` and enters the update of its stamp
+together with the drum encoders.
 
 Malformed messages (wrong joint names or array lengths) are refused, counted and reported on
 ``/diagnostics``; non-finite values reach the core, which rejects and flags them (the
 estimate's ``valid`` and ``*_ok`` flags say so).
+
+Speed (kite_gu.ros.fastmsg): ``/gu/line_angles`` and ``/gu/drums`` are read from their raw
+bytes when they have the layout sim_node (and any standard publisher of the same content)
+sends; anything else is decoded in full and checked by ``interface.check_joint_state`` as
+before. Both outputs are serialized templates with the stamp and values patched in place
+(one template per ``frame_id``), published as bytes: they decode to the messages
+:func:`estimate_message` and :func:`wind_message` build.
+
+Start-up in lockstep (``use_sim_time``): the sensor topics are subscribed once
+``/estimator/estimate`` is matched to the controller (a subscriber that publishes
+``/gu/steering_cmd``), at most 10 s after start (``fastmsg.when_connected``): sim_node waits
+for these subscriptions, so the first estimates cannot be lost to discovery.
 """
 
 from __future__ import annotations
@@ -18,6 +31,7 @@ import math
 import sys
 
 from geometry_msgs.msg import Vector3Stamped
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -29,15 +43,18 @@ from kite_gu.core.sensors import (
     LoadCellSample,
     Measurements,
 )
+from kite_gu.ros import fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
 
+_N = len(itf.ESTIMATE_NAMES)
+_NAN_TAIL = [math.nan] * (_N - 3)
 
-def estimate_message(e: Estimate) -> JointState:
-    """``/estimator/estimate`` of an :class:`Estimate` (names ``interface.ESTIMATE_NAMES``)."""
-    nan = math.nan
+
+def estimate_arrays(e: Estimate) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+    """Position (all names), velocity and effort (the first three names) of an estimate."""
     flags = (e.valid, e.traction_valid, e.angles_ok, e.drums_ok, e.load_cell_ok, e.anemometer_ok)
-    position = [
+    position = (
         e.phi,
         e.theta,
         e.r,
@@ -50,26 +67,26 @@ def estimate_message(e: Estimate) -> JointState:
         e.wind_speed_anemometer,
         e.wind_speed_traction,
         *(1.0 if f else 0.0 for f in flags),
-    ]
-    n = len(itf.ESTIMATE_NAMES)
-    velocity = [e.phi_dot, e.theta_dot, e.r_dot] + [nan] * (n - 3)
-    effort = [e.phi_ddot, e.theta_ddot, e.r_ddot] + [nan] * (n - 3)
+    )
+    return position, (e.phi_dot, e.theta_dot, e.r_dot), (e.phi_ddot, e.theta_ddot, e.r_ddot)
+
+
+def estimate_message(e: Estimate) -> JointState:
+    """``/estimator/estimate`` of an :class:`Estimate` (names ``interface.ESTIMATE_NAMES``)."""
+    position, rates, accelerations = estimate_arrays(e)
+    velocity = list(rates) + _NAN_TAIL
+    effort = list(accelerations) + _NAN_TAIL
     msg = itf.joint_state(e.t, itf.ESTIMATE_NAMES, position, velocity, effort)
     msg.header.frame_id = ",".join(e.rejected)
     return msg
 
 
-def estimate_from_message(msg: JointState) -> Estimate | None:
-    """Inverse of :func:`estimate_message`; ``None`` if the message is malformed."""
-    c = itf.check_joint_state(
-        msg, itf.ESTIMATE_NAMES, need_position=True, need_velocity=True, need_effort=True
-    )
-    if not c.ok:
-        return None
-    p, v, a = c.position, c.velocity, c.effort
-    rejected = tuple(x for x in msg.header.frame_id.split(",") if x)
+def estimate_from_arrays(
+    t: float, frame_id: str, p: tuple[float, ...], v: tuple[float, ...], a: tuple[float, ...]
+) -> Estimate:
+    """The :class:`Estimate` of checked ``/estimator/estimate`` content (stamp ``t`` [s])."""
     return Estimate(
-        c.t,
+        t,
         p[0],
         p[1],
         p[2],
@@ -92,13 +109,49 @@ def estimate_from_message(msg: JointState) -> Estimate | None:
         p[14] > 0.5,
         p[15] > 0.5,
         p[16] > 0.5,
-        rejected,
+        tuple(x for x in frame_id.split(",") if x) if frame_id else (),
         p[11] > 0.5,
     )
 
 
+def estimate_from_message(msg: JointState) -> Estimate | None:
+    """Inverse of :func:`estimate_message`; ``None`` if the message is malformed."""
+    c = itf.check_joint_state(
+        msg, itf.ESTIMATE_NAMES, need_position=True, need_velocity=True, need_effort=True
+    )
+    if not c.ok:
+        return None
+    return estimate_from_arrays(c.t, msg.header.frame_id, c.position, c.velocity, c.effort)
+
+
+#: Reads ``/estimator/estimate`` as :func:`estimate_message` lays it out (any ``frame_id``).
+ESTIMATE_READER = fastmsg.JointReader(itf.ESTIMATE_NAMES, (_N, _N, _N))
+
+
+def estimated_wind(e: Estimate) -> tuple[float, float, float]:
+    """Horizontal wind velocity at the wing [m/s] in G of the selected direction source."""
+    speed = e.wind_speed_traction if e.phi_w == e.phi_w_traction else e.wind_speed_anemometer
+    return speed * math.cos(e.phi_w), speed * math.sin(e.phi_w), 0.0
+
+
+def wind_message(t: float, e: Estimate) -> Vector3Stamped:
+    """``/estimator/wind`` at ``t`` [s] of an estimate."""
+    w = Vector3Stamped()
+    w.header.stamp = itf.to_time(t)
+    w.header.frame_id = "gu"
+    w.vector.x, w.vector.y, w.vector.z = estimated_wind(e)
+    return w
+
+
+def _estimate_wire(frame_id: str) -> fastmsg.Wire:
+    return fastmsg.joint_wire(itf.ESTIMATE_NAMES, frame_id, position=_N, velocity=3, effort=3)
+
+
 #: stamps waiting for their partner before an incomplete one is estimated anyway
 MAX_PENDING = 5
+
+_ANGLES = fastmsg.JointReader(itf.LINE_ANGLE_NAMES, (2, 0, 0))
+_DRUMS = fastmsg.JointReader(itf.DRUM_NAMES, (3, 3, 3))
 
 
 class EstimatorNode(KiteNode):
@@ -111,12 +164,22 @@ class EstimatorNode(KiteNode):
         self._last_ns = -1
         self.pub_est = self.create_publisher(JointState, itf.ESTIMATE, itf.STREAM_QOS)
         self.pub_wind = self.create_publisher(Vector3Stamped, itf.ESTIMATED_WIND, itf.STREAM_QOS)
-        q = itf.STREAM_QOS
-        self.create_subscription(JointState, itf.LINE_ANGLES, self.guarded(self._on_angles), q)
-        self.create_subscription(JointState, itf.DRUMS, self.guarded(self._on_drums), q)
-        self.create_subscription(Vector3Stamped, itf.WIND, self.guarded(self._on_wind), q)
+        self._est_wires = fastmsg.WireCache(_estimate_wire)
+        self._wind_wire = fastmsg.Wire(fastmsg.vector_template("gu"), [(0, 3)])
         self.create_subscription(String, itf.PHASE, self.guarded(self._on_phase), itf.LATCHED_QOS)
         self.last: Estimate | None = None
+        # in lockstep, the sensor inputs once the estimate reaches the controller
+        self._start_timer = fastmsg.when_connected(
+            self, self.pub_est, itf.STEERING_CMD, self._subscribe_inputs
+        )
+
+    def _subscribe_inputs(self) -> None:
+        q = itf.STREAM_QOS
+        self.create_subscription(
+            JointState, itf.LINE_ANGLES, self.guarded(self._on_angles), q, raw=True
+        )
+        self.create_subscription(JointState, itf.DRUMS, self.guarded(self._on_drums), q, raw=True)
+        self.create_subscription(Vector3Stamped, itf.WIND, self.guarded(self._on_wind), q)
 
     def on_params_changed(self, old, new) -> None:
         if new.estimator != old.estimator:
@@ -129,6 +192,13 @@ class EstimatorNode(KiteNode):
         self.diag_message = f"rejected {topic}: {why}"
         self.get_logger().warning(f"rejected {topic}: {why}", throttle_duration_sec=5.0)
 
+    def _decode(self, data: bytes, topic: str) -> JointState | None:
+        try:
+            return deserialize_message(data, JointState)
+        except Exception as exc:  # noqa: BLE001 - whatever the decoder refuses
+            self._reject(topic, f"cannot decode: {exc!r}")
+            return None
+
     def _on_phase(self, msg: String) -> None:
         self.phase = msg.data
 
@@ -138,15 +208,40 @@ class EstimatorNode(KiteNode):
         self._wind.append(AnemometerSample(t, math.hypot(u, v), math.atan2(v, u)))
         self.count("wind")
 
-    def _on_angles(self, msg: JointState) -> None:
+    def _on_angles(self, data: bytes) -> None:
+        r = _ANGLES.read(data)
+        if r is None:
+            msg = self._decode(data, itf.LINE_ANGLES)
+            if msg is not None:
+                self._on_angles_msg(msg)
+            return
+        sec, nsec, _, p, _, _ = r
+        self.count("line_angles")
+        t = sec + nsec * 1e-9
+        self._add(sec * 1_000_000_000 + nsec, {"angles": LineAngleSample(t, p[0], p[1])})
+
+    def _on_angles_msg(self, msg: JointState) -> None:
         c = itf.check_joint_state(msg, itf.LINE_ANGLE_NAMES, need_position=True)
         if not c.ok:
             return self._reject(itf.LINE_ANGLES, c.error)
         self.count("line_angles")
         ns = itf.stamp_ns(msg.header.stamp)
-        self._add(ns, "angles", LineAngleSample(c.t, c.position[0], c.position[1]))
+        self._add(ns, {"angles": LineAngleSample(c.t, c.position[0], c.position[1])})
 
-    def _on_drums(self, msg: JointState) -> None:
+    def _on_drums(self, data: bytes) -> None:
+        r = _DRUMS.read(data)
+        if r is None:
+            msg = self._decode(data, itf.DRUMS)
+            if msg is not None:
+                self._on_drums_msg(msg)
+            return
+        sec, nsec, _, p, v, e = r
+        self.count("drums")
+        t = sec + nsec * 1e-9
+        entry = {"drums": DrumSample(t, p, v), "load": LoadCellSample(t, e[0])}
+        self._add(sec * 1_000_000_000 + nsec, entry)
+
+    def _on_drums_msg(self, msg: JointState) -> None:
         c = itf.check_joint_state(msg, itf.DRUM_NAMES, need_position=True, need_velocity=True)
         if not c.ok:
             return self._reject(itf.DRUMS, c.error)
@@ -155,15 +250,19 @@ class EstimatorNode(KiteNode):
         entry = {"drums": DrumSample(c.t, tuple(c.position), tuple(c.velocity))}
         if c.effort:  # the main line's load cell; a NaN is refused and flagged by the core
             entry["load"] = LoadCellSample(c.t, c.effort[0])
-        for k, v in entry.items():
-            self._add(ns, k, v)
+        self._add(ns, entry)
 
     # ------------------------------------------------------------------------- updates
-    def _add(self, ns: int, key: str, sample) -> None:
+    def _add(self, ns: int, samples: dict) -> None:
+        """Queue the samples of one message (all of one stamp) and run the due updates."""
         if ns <= self._last_ns:
-            self.count("late_samples")  # a stamp already estimated: too late to use
+            self.count("late_samples", len(samples))  # a stamp already estimated: too late
             return
-        self._pending.setdefault(ns, {})[key] = sample
+        entry = self._pending.get(ns)
+        if entry is None:
+            self._pending[ns] = samples
+        else:
+            entry.update(samples)
         # An entry is estimated once it has both line angles and drums. Topics are delivered
         # independently, so one stream may run a few stamps ahead; an incomplete entry is
         # flushed only when MAX_PENDING newer stamps wait behind it (a stream has dropped out).
@@ -185,14 +284,14 @@ class EstimatorNode(KiteNode):
         e = self.est.update(t, meas, self.phase == "traction")
         self._last_ns = max(self._last_ns, ns)
         self.last = e
-        self.pub_est.publish(estimate_message(e))
-        w = Vector3Stamped()
-        w.header.stamp = itf.to_time(t)
-        w.header.frame_id = "gu"
-        speed = e.wind_speed_traction if e.phi_w == e.phi_w_traction else e.wind_speed_anemometer
-        w.vector.x = speed * math.cos(e.phi_w)
-        w.vector.y = speed * math.sin(e.phi_w)
-        self.pub_wind.publish(w)
+        w = self._est_wires.get(",".join(e.rejected))
+        if w is None:
+            self.pub_est.publish(estimate_message(e))
+        else:
+            sec, nsec = fastmsg.split_stamp(e.t)
+            self.pub_est.publish(w.encode(sec, nsec, *estimate_arrays(e)))
+        sec, nsec = fastmsg.split_stamp(t)
+        self.pub_wind.publish(self._wind_wire.encode(sec, nsec, estimated_wind(e)))
         self.count("updates")
         if not e.valid:
             self.count("invalid_estimates")

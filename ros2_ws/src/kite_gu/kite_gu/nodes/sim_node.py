@@ -57,14 +57,13 @@ import math
 import struct
 import sys
 import time
-from collections.abc import Sequence
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
@@ -73,6 +72,11 @@ from kite_gu.core.params import SystemParams
 from kite_gu.core.sensors import Measurements
 from kite_gu.core.simulator import Commands, Simulator, Truth
 from kite_gu.ros import interface as itf
+from kite_gu.ros.fastmsg import SENT_NSEC, SENT_SEC, parse_joint_state
+from kite_gu.ros.fastmsg import Wire as _Wire
+from kite_gu.ros.fastmsg import joint_template as _joint_template
+from kite_gu.ros.fastmsg import odom_template as _odom_template
+from kite_gu.ros.fastmsg import vector_template as _vector_template
 from kite_gu.ros.node_base import KiteNode, run_node
 
 SECTIONS = (
@@ -96,129 +100,9 @@ _OK, _WARN, _ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatu
 # ------------------------------------------------------------------------------ wire level
 # Building a message and converting it for publish() costs more than the physics of a step,
 # so the published messages are CDR templates patched in place, and the commands are parsed
-# straight from their CDR bytes (falling back to the full decoder for anything unusual).
-_CDR_LE = b"\x00\x01"  # encapsulation header: plain CDR, little endian
-_U32 = struct.Struct("<I")
-_STAMP = struct.Struct("<iI")
-_SENT_SEC, _SENT_NSEC = 0x5EC0_5EC0, 987_654_321  # sentinel stamp of the templates
-
-
-def _sentinels(start: int, n: int) -> list[float]:
-    """Distinct float64 markers for the fields a template patches."""
-    return [1e300 * (1.0 + (start + i) / 1024.0) for i in range(n)]
-
-
-def _find(data: bytes, pattern: bytes, what: str) -> int:
-    if data.count(pattern) != 1:
-        raise RuntimeError(f"cannot locate {what} in the serialized template")
-    return data.index(pattern)
-
-
-class _Wire:
-    """Serialized message of a fixed layout; the stamp and runs of float64 fields are patched.
-
-    Parameters
-    ----------
-    msg
-        the message with ``header.stamp`` (or ``clock``) set to the sentinel stamp and each
-        patched run of ``n`` float64 set to ``_sentinels(start, n)``.
-    runs : sequence of (int, int)
-        ``(start, n)`` of each run, in the order :meth:`encode` takes them.
-    """
-
-    __slots__ = ("buf", "stamp_at", "runs")
-
-    def __init__(self, msg, runs: Sequence[tuple[int, int]] = ()):
-        data = serialize_message(msg)
-        if data[:2] != _CDR_LE:
-            raise RuntimeError("serialized messages are not little-endian CDR")
-        self.buf = bytearray(data)
-        self.stamp_at = _find(data, _STAMP.pack(_SENT_SEC, _SENT_NSEC), "the stamp")
-        self.runs = []
-        for start, n in runs:
-            packer = struct.Struct(f"<{n}d")
-            at = _find(data, packer.pack(*_sentinels(start, n)), f"float64 run {start}+{n}")
-            self.runs.append((packer, at))
-
-    def encode(self, sec: int, nsec: int, *values: Sequence[float]) -> bytes:
-        buf = self.buf
-        _STAMP.pack_into(buf, self.stamp_at, sec, nsec)
-        for (packer, at), v in zip(self.runs, values, strict=True):
-            packer.pack_into(buf, at, *v)
-        return bytes(buf)
-
-
-def _joint_template(names: tuple[str, ...], arrays: int, frame_id: str = "") -> JointState:
-    msg = JointState()
-    msg.header.stamp = Time(sec=_SENT_SEC, nanosec=_SENT_NSEC)
-    msg.header.frame_id = frame_id
-    msg.name = list(names)
-    n = len(names)
-    for i, key in enumerate(("position", "velocity", "effort")[:arrays]):
-        setattr(msg, key, _sentinels(i * n, n))
-    return msg
-
-
-def _vector_template(frame_id: str) -> Vector3Stamped:
-    msg = Vector3Stamped()
-    msg.header.stamp = Time(sec=_SENT_SEC, nanosec=_SENT_NSEC)
-    msg.header.frame_id = frame_id
-    msg.vector.x, msg.vector.y, msg.vector.z = _sentinels(0, 3)
-    return msg
-
-
-def _odom_template() -> Odometry:
-    msg = Odometry()
-    msg.header.stamp = Time(sec=_SENT_SEC, nanosec=_SENT_NSEC)
-    msg.header.frame_id = "gu"
-    msg.child_frame_id = "kite"
-    p, v = msg.pose.pose.position, msg.twist.twist.linear
-    p.x, p.y, p.z = _sentinels(0, 3)
-    v.x, v.y, v.z = _sentinels(3, 3)
-    return msg
-
-
-def parse_joint_state(data: bytes) -> tuple[int, tuple[str, ...], tuple[tuple[float, ...], ...]]:
-    """Stamp [ns], names and (position, velocity, effort) of a little-endian CDR JointState.
-
-    Raises ``ValueError`` (or ``struct.error``, ``UnicodeDecodeError``) on anything else; the
-    caller then falls back to ``deserialize_message``.
-    """
-    if data[:2] != _CDR_LE:
-        raise ValueError("not little-endian CDR")
-    b = 4  # CDR alignment is relative to the end of the encapsulation header
-    sec, nsec = _STAMP.unpack_from(data, b)
-    p = 8
-    (n,) = _U32.unpack_from(data, b + p)
-    p += 4 + n  # frame_id
-    p = (p + 3) & ~3
-    (count,) = _U32.unpack_from(data, b + p)
-    p += 4
-    if count > 64:
-        raise ValueError("too many names")
-    names = []
-    for _ in range(count):
-        p = (p + 3) & ~3
-        (n,) = _U32.unpack_from(data, b + p)
-        p += 4
-        if n < 1 or b + p + n > len(data):
-            raise ValueError("bad string")
-        names.append(data[b + p : b + p + n - 1].decode())
-        p += n
-    arrays = []
-    for _ in range(3):
-        p = (p + 3) & ~3
-        (count,) = _U32.unpack_from(data, b + p)
-        p += 4
-        if count:
-            if count > 64:
-                raise ValueError("array too long")
-            p = (p + 7) & ~7
-            arrays.append(struct.unpack_from(f"<{count}d", data, b + p))
-            p += 8 * count
-        else:
-            arrays.append(())
-    return sec * 1_000_000_000 + nsec, tuple(names), tuple(arrays)
+# straight from their CDR bytes (falling back to the full decoder for anything unusual); the
+# helpers live in kite_gu.ros.fastmsg, shared with the other nodes.
+_SENT_SEC, _SENT_NSEC = SENT_SEC, SENT_NSEC
 
 
 class SimNode(KiteNode):
