@@ -127,6 +127,11 @@ start recorder_node -p "output:=$out/bag"
 start estimator_node -p use_sim_time:=true
 start controller_node -p use_sim_time:=true
 start reeling_node -p use_sim_time:=true
+# the recorder must hear every output from the first one: wait until it has subscribed to the
+# topics of the nodes already up (the sim's own topics it finds as the sim starts)
+python -m kite_gu.apps.wait_graph /gu/steering_cmd=1 /gu/main_drum_cmd=1 /estimator/estimate=1 \
+  /estimator/wind=1 /controller/state=1 /reeling/state=1 /controller/phase=3 --timeout 60 \
+  || { stop_all; echo "full_cycle: the nodes did not come up; see $out/logs/" >&2; exit 1; }
 # sim_node waits for the command publishers and for the subscribers of its streams
 # (estimator, reeling, recorder) before the first step, so nothing is lost at the start.
 start sim_node -p sim.startup_subscribers:=3

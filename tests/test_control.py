@@ -311,3 +311,10 @@ def test_elevation_controller_returns_a_perturbed_wing_to_the_border():
     late = res.series["t"] > 15.0
     assert abs(th[0] - 1.1) < 0.02
     assert np.max(np.abs(th[late] - 1.0)) < 0.05
+
+
+def test_nan_estimates_give_the_neutral_command_not_an_exception():
+    for field in ("phi", "theta", "r", "gamma", "theta_dot", "phi_w"):
+        sup = ctl.Supervisor(NO_FF)
+        out = sup.update(0.0, estimate(**{field: math.nan}))
+        assert out.delta_ref == 0.0 and out.mode == ctl.MODE_NEUTRAL, field

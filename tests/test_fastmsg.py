@@ -124,6 +124,34 @@ def test_joint_wire_decodes_like_the_message():
         assert_same_joint_state(got, want)
 
 
+def test_joint_templates_hold_the_content_only():
+    """serialize_message pads a JointState with empty arrays to its size estimate with
+    uninitialized bytes (which may hold a copy of a sentinel): templates are cut to the
+    content, and decode as before (sim_node's line angles and state among them)."""
+    rng = random.Random(4)
+    for names, arrays in ((itf.LINE_ANGLE_NAMES, 1), (itf.SIM_STATE_NAMES, 2), (itf.DRUM_NAMES, 3)):
+        msg = fastmsg.joint_template(names, arrays)
+        n = len(names)
+        w = fastmsg.Wire(msg, [(i * n, n) for i in range(arrays)])
+        assert len(w.buf) == fastmsg.joint_state_size(msg) <= len(serialize_message(msg))
+        runs = [values(rng, n) for _ in range(arrays)]
+        got = deserialize_message(w.encode(7, 10_000_000, *runs), JointState)
+        want = itf.joint_state(7.01, names, *runs)
+        assert_same_joint_state(got, want)
+    for _ in range(500):  # the size of any JointState layout
+        names = tuple("n" * rng.randrange(0, 9) for _ in range(rng.randrange(0, 5)))
+        m = itf.joint_state(
+            1.0,
+            names,
+            *[[1.0] * rng.randrange(0, 4) for _ in range(3)],
+            frame_id="f" * rng.randrange(9),
+        )
+        data = serialize_message(m)
+        size = fastmsg.joint_state_size(m)
+        assert size <= len(data)
+        assert_same_joint_state(deserialize_message(data[:size], JointState), m)
+
+
 def test_split_stamp_rounds_like_to_time():
     rng = random.Random(2)
     for t in [0.0, 0.01, 0.005, 1e-9, 0.5e-9, 137.99, *(rng.uniform(0, 1e5) for _ in range(500))]:

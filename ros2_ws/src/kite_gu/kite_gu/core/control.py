@@ -315,7 +315,15 @@ class Supervisor:
                 self._enter(self._resume, t)
                 if self._resume == TRACTION:
                     self.guidance.reset(wrap(est.phi - est.phi_w), est.gamma)
-        if self.phase == SAFE or not (est.theta == est.theta and est.phi_w == est.phi_w):
+        finite = (
+            est.theta == est.theta
+            and est.phi == est.phi
+            and est.phi_w == est.phi_w
+            and est.r == est.r
+            and est.gamma == est.gamma
+            and est.theta_dot == est.theta_dot
+        )
+        if self.phase == SAFE or not finite:  # nothing to steer by: neutral
             return self._out(t, MODE_NEUTRAL, 0.0, math.nan, math.nan, math.nan, math.nan, 0.0)
 
         phi_rel = wrap(est.phi - est.phi_w)

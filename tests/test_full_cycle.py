@@ -1,0 +1,147 @@
+"""The whole graph through scripts/full_cycle.sh: both retraction controllers, two cycles each,
+every node its own process over DDS, recorded to a bag; the bag against the interface doc."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from kite_gu.ros import interface as itf
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "scripts" / "full_cycle.sh"
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
+
+def _run(out: Path, *args: str, timeout: float = 600.0) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        ["bash", str(SCRIPT), "--out", str(out), *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+@pytest.fixture(scope="module", params=["elevation", "velocity-angle"])
+def flown(request, tmp_path_factory):
+    out = tmp_path_factory.mktemp(request.param.replace("-", "_"))
+    proc = _run(out, "--retraction", request.param, "--cycles", "2")
+    return request.param, out, proc
+
+
+def test_two_cycles_complete_through_the_graph(flown):
+    name, out, proc = flown
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["complete_cycles"] >= 2
+    assert m["within_safety_bounds"]
+    assert m["missed_deadlines"] == 0
+    for c in m["cycles"][:2]:
+        assert c["complete"]
+        assert c["net_energy"] > 0.0, c
+        assert c["retraction_tracking_error"] < 0.25, c
+    assert "cycle" in proc.stdout  # the per-cycle table
+
+
+def test_bag_holds_every_documented_topic(flown):
+    from rclpy.serialization import deserialize_message
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from kite_gu.apps.bag_metrics import _msg_class
+
+    _, out, proc = flown
+    bag = out / "bag"
+    assert (bag / "metadata.yaml").exists()
+    types = {
+        itf.CLOCK: "rosgraph_msgs/msg/Clock",
+        itf.LINE_ANGLES: "sensor_msgs/msg/JointState",
+        itf.DRUMS: "sensor_msgs/msg/JointState",
+        itf.WIND: "geometry_msgs/msg/Vector3Stamped",
+        itf.STEERING_CMD: "sensor_msgs/msg/JointState",
+        itf.MAIN_DRUM_CMD: "sensor_msgs/msg/JointState",
+        itf.PHASE: "std_msgs/msg/String",
+        itf.CONTROLLER_STATE: "sensor_msgs/msg/JointState",
+        itf.ESTIMATE: "sensor_msgs/msg/JointState",
+        itf.ESTIMATED_WIND: "geometry_msgs/msg/Vector3Stamped",
+        itf.REELING_STATE: "sensor_msgs/msg/JointState",
+        itf.SIM_ODOM: "nav_msgs/msg/Odometry",
+        itf.SIM_WIND: "geometry_msgs/msg/Vector3Stamped",
+        itf.SIM_STATE: "sensor_msgs/msg/JointState",
+        itf.DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+        "/rosout": "rcl_interfaces/msg/Log",
+    }
+    names = {
+        itf.LINE_ANGLES: itf.LINE_ANGLE_NAMES,
+        itf.DRUMS: itf.DRUM_NAMES,
+        itf.STEERING_CMD: itf.STEERING_NAMES,
+        itf.MAIN_DRUM_CMD: itf.MAIN_DRUM_NAMES,
+        itf.ESTIMATE: itf.ESTIMATE_NAMES,
+        itf.CONTROLLER_STATE: itf.CONTROLLER_NAMES,
+        itf.SIM_STATE: itf.SIM_STATE_NAMES,
+    }
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        have = {c.topic: c.msgtype for c in reader.connections}
+        for topic, msgtype in types.items():
+            assert have.get(topic) == msgtype, (topic, have.get(topic))
+        counts: dict[str, int] = {}
+        phases = []
+        checked: set[str] = set()
+        for conn, _, raw in reader.messages():
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            # rclpy's decoder: rosbags 0.11 refuses some padded JointStates (docs/interfaces.md)
+            if conn.topic == itf.PHASE:
+                phases.append(deserialize_message(bytes(raw), _msg_class(conn.msgtype)).data)
+            if conn.topic in names and conn.topic not in checked:
+                msg = deserialize_message(bytes(raw), _msg_class(conn.msgtype))
+                assert tuple(msg.name) == names[conn.topic], conn.topic
+                checked.add(conn.topic)
+    assert checked == set(names)
+    # lockstep: one sample of each stream and one command of each kind per control period
+    n = counts[itf.SIM_STATE]
+    assert n > 2 * 100 * 100  # two cycles are more than 200 s at 100 Hz
+    for topic in (itf.LINE_ANGLES, itf.DRUMS, itf.STEERING_CMD, itf.MAIN_DRUM_CMD, itf.ESTIMATE):
+        assert abs(counts[topic] - n) <= 2, (topic, counts[topic], n)
+    assert math.isclose(counts[itf.WIND], n / 10, rel_tol=0.01, abs_tol=2)
+    assert phases[:4] == ["traction", "transition", "retraction", "traction"]
+    assert phases[-1] == "done"
+
+
+def test_bad_options_are_refused(tmp_path):
+    proc = _run(tmp_path / "x", "--cycles", "zero", timeout=120)
+    assert proc.returncode == 2
+    assert "--cycles" in proc.stderr
+    proc = _run(tmp_path / "y", "--retraction", "sideways", timeout=120)
+    assert proc.returncode == 2 and "--retraction" in proc.stderr
+    proc = _run(tmp_path / "z", "--set", "control.supervisor.min_length=500", timeout=120)
+    assert proc.returncode == 2 and "min_length" in proc.stderr
+
+
+def test_replay_reproduces_the_recorded_decisions(flown, tmp_path):
+    """The /gu/* sensor topics of the run, replayed into a live estimator and controller,
+    give the recorded estimates and steering commands, stamp by stamp."""
+    name, out, proc = flown
+    if name != "elevation":
+        pytest.skip("one replay is enough")
+    rep = subprocess.run(
+        [
+            "bash",
+            str(ROOT / "scripts" / "replay.sh"),
+            str(out / "bag"),
+            "--rate",
+            "8",
+            "--out",
+            str(tmp_path / "replay"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert rep.returncode == 0, rep.stdout[-3000:] + rep.stderr[-3000:]
+    assert "outputs match" in rep.stdout
+    assert " 0 missing in the replay, 0 differ" in rep.stdout
