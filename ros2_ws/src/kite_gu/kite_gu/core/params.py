@@ -462,7 +462,8 @@ class SimParams:
         0,
         "-",
         "sim_node waits (up to startup_timeout) until /gu/drums has this many subscribers "
-        "(e.g. estimator, reeling and recorder) so nothing is lost at the start",
+        "(e.g. estimator, reeling and recorder) and, if > 0, every topic it publishes has one, "
+        "so nothing is lost at the start",
         0,
     )
     duration: float = param(

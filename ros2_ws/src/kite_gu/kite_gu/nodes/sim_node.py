@@ -286,6 +286,10 @@ class SimNode(KiteNode):
         for pub in pubs:
             if pub.get_subscription_count() < self.count_subscribers(pub.topic_name):
                 return False, f"subscribers on {pub.topic_name} not matched yet"
+            # A recorder is expected (startup_subscribers counts it): it subscribes to every
+            # topic, so none may start without a subscriber or its first samples are lost.
+            if want > 0 and pub.get_subscription_count() < 1:
+                return False, f"no subscriber on {pub.topic_name} yet"
         return True, ""
 
     def _on_check(self) -> None:
