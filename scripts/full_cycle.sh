@@ -91,7 +91,6 @@ run_exe() {  # name, args... (exec: the background job's PID is the node's own P
 
 pids=()
 names=()
-stopped_badly=0
 start() {  # name, ros args...
   local name=$1; shift
   (run_exe "$name" --ros-args -p "config:=$out/params.yaml" "$@") >"$out/logs/$name.log" 2>&1 &
@@ -116,7 +115,6 @@ stop_all() {
     wait "$pid" 2>/dev/null || rc=$?
     if [[ $rc -ne 0 ]]; then
       echo "full_cycle: ${names[$i]} exited with code $rc (log: $out/logs/${names[$i]}.log)" >&2
-      stopped_badly=1
     fi
   done
   pids=()
@@ -145,13 +143,7 @@ mon=$?
 set -e
 t1=$(date +%s.%N)
 
-# move the recorder to the end of the stop order: stop the others first, then it
-recorder_pid=${pids[0]}
-pids=("${pids[@]:1}")
-names=("${names[@]:1}")
-stop_all
-pids=("$recorder_pid")
-names=(recorder_node)
+# reverse start order: the recorder, started first, stops last and hears everything
 stop_all
 trap - INT TERM
 

@@ -49,11 +49,7 @@ def test_two_cycles_complete_through_the_graph(flown):
 
 
 def test_bag_holds_every_documented_topic(flown):
-    from rclpy.serialization import deserialize_message
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
-
-    from kite_gu.apps.bag_metrics import _msg_class
+    from kite_gu import bag as kbag
 
     _, out, proc = flown
     bag = out / "bag"
@@ -85,7 +81,7 @@ def test_bag_holds_every_documented_topic(flown):
         itf.CONTROLLER_STATE: itf.CONTROLLER_NAMES,
         itf.SIM_STATE: itf.SIM_STATE_NAMES,
     }
-    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+    with kbag.open_bag(bag) as reader:
         have = {c.topic: c.msgtype for c in reader.connections}
         for topic, msgtype in types.items():
             assert have.get(topic) == msgtype, (topic, have.get(topic))
@@ -94,11 +90,10 @@ def test_bag_holds_every_documented_topic(flown):
         checked: set[str] = set()
         for conn, _, raw in reader.messages():
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
-            # rclpy's decoder: rosbags 0.11 refuses some padded JointStates (docs/interfaces.md)
             if conn.topic == itf.PHASE:
-                phases.append(deserialize_message(bytes(raw), _msg_class(conn.msgtype)).data)
+                phases.append(kbag.decode(reader, conn.msgtype, raw).data)
             if conn.topic in names and conn.topic not in checked:
-                msg = deserialize_message(bytes(raw), _msg_class(conn.msgtype))
+                msg = kbag.decode(reader, conn.msgtype, raw)
                 assert tuple(msg.name) == names[conn.topic], conn.topic
                 checked.add(conn.topic)
     assert checked == set(names)

@@ -213,6 +213,26 @@ def _select(reader: AnyReader, topics: Iterable[str] | None) -> list:
     return [c for c in reader.connections if c.topic in wanted]
 
 
+def message_class(msgtype: str):
+    """The Python (rclpy) class of ``pkg/msg/Type``."""
+    import importlib
+
+    pkg, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def decode(reader: AnyReader, msgtype: str, raw: bytes) -> Any:
+    """One message of a bag, decoded by rosbags; where rosbags 0.11 refuses it (a JointState
+    with an empty array that Fast DDS padded: "CDR message size mismatch") by rclpy's own CDR
+    decoder, imported only then. Both give the ROS message's field names."""
+    try:
+        return reader.deserialize(raw, msgtype)
+    except Exception:  # noqa: BLE001 - rosbags raises several kinds
+        from rclpy.serialization import deserialize_message
+
+        return deserialize_message(bytes(raw), message_class(msgtype))
+
+
 def read_bag(
     path: str | Path, topics: Iterable[str] | None = None
 ) -> dict[str, list[tuple[int, Any]]]:
@@ -228,17 +248,17 @@ def read_bag(
     Returns
     -------
     dict
-        ``topic -> [(log_time_ns, msg), ...]``; messages are rosbags dataclasses with the
-        fields of the ROS message (``msg.header.stamp.sec``, ``msg.position`` as numpy array)
+        ``topic -> [(log_time_ns, msg), ...]``; messages have the fields of the ROS message
+        (``msg.header.stamp.sec``, ``msg.position``): rosbags dataclasses, or rclpy messages
+        where rosbags cannot decode one (:func:`decode`)
     """
     out: dict[str, list[tuple[int, Any]]] = {}
     with open_bag(path) as reader:
         conns = _select(reader, topics)
         for c in conns:
             out.setdefault(c.topic, [])
-        deser = reader.deserialize
         for conn, t, raw in reader.messages(connections=conns):
-            out[conn.topic].append((t, deser(raw, conn.msgtype)))
+            out[conn.topic].append((t, decode(reader, conn.msgtype, raw)))
     return out
 
 

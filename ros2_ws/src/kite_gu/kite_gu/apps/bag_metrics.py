@@ -22,17 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
+from kite_gu import bag as kbag
 from kite_gu.core.control import PHASES
 from kite_gu.core.metrics import cycle_metrics, format_table
 from kite_gu.ros import interface as itf
-
-
-def _msg_class(msgtype: str):
-    """Python class of ``pkg/msg/Name``."""
-    import importlib
-
-    pkg, _, name = msgtype.split("/")
-    return getattr(importlib.import_module(f"{pkg}.msg"), name)
 
 
 def _stamp(msg) -> int:
@@ -42,20 +35,13 @@ def _stamp(msg) -> int:
 def read_run(path: str | Path) -> dict:
     """Series (numpy arrays joined on the stamps both truth and controller have) and the last
     sim_node diagnostics of a bag."""
-    from rclpy.serialization import deserialize_message
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
-
     path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: no such bag")
-    store = get_typestore(Stores.ROS2_JAZZY)
     truth: dict[int, tuple] = {}
     wind: dict[int, float] = {}
     ctrl: dict[int, tuple] = {}
     diag: dict[str, str] = {}
     names_state = itf.SIM_STATE_NAMES
-    with AnyReader([path], default_typestore=store) as reader:
+    with kbag.open_bag(path) as reader:
         have = {c.topic for c in reader.connections}
         missing = [t for t in (itf.SIM_STATE, itf.CONTROLLER_STATE) if t not in have]
         if missing:
@@ -66,9 +52,7 @@ def read_run(path: str | Path) -> dict:
             if c.topic in (itf.SIM_STATE, itf.SIM_WIND, itf.CONTROLLER_STATE, itf.DIAGNOSTICS)
         ]
         for conn, _, raw in reader.messages(connections=wanted):
-            # rclpy's own CDR decoder: rosbags 0.11 refuses some JointStates with empty arrays
-            # that Fast DDS wrote with alignment padding ("CDR message size mismatch")
-            msg = deserialize_message(bytes(raw), _msg_class(conn.msgtype))
+            msg = kbag.decode(reader, conn.msgtype, raw)
             if conn.topic == itf.SIM_STATE:
                 if tuple(msg.name) != names_state:
                     continue
@@ -118,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         run = read_run(args.bag)
-    except (FileNotFoundError, KeyError, OSError, ValueError) as exc:
+    except (kbag.BagError, KeyError, OSError, ValueError) as exc:
         print(f"bag_metrics: error: {exc}", file=sys.stderr)
         return 2
     cycles = cycle_metrics(

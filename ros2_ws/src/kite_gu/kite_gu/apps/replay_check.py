@@ -16,7 +16,7 @@ import math
 import sys
 from pathlib import Path
 
-from kite_gu.apps.bag_metrics import _msg_class
+from kite_gu import bag as kbag
 from kite_gu.ros import interface as itf
 
 ESTIMATE_FIELDS = ("azimuth", "elevation", "length", "gamma", "gamma_r", "valid")
@@ -24,23 +24,16 @@ ESTIMATE_FIELDS = ("azimuth", "elevation", "length", "gamma", "gamma_r", "valid"
 
 def read_outputs(path: str | Path) -> dict[str, dict[int, tuple[float, ...]]]:
     """``{"steering": {stamp_ns: (delta_ref,)}, "estimate": {stamp_ns: (...)}}``"""
-    from rclpy.serialization import deserialize_message
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
-
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: no such bag")
     idx = [itf.ESTIMATE_NAMES.index(n) for n in ESTIMATE_FIELDS]
     out: dict[str, dict[int, tuple[float, ...]]] = {"steering": {}, "estimate": {}}
-    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+    with kbag.open_bag(path) as reader:
         conns = [c for c in reader.connections if c.topic in (itf.STEERING_CMD, itf.ESTIMATE)]
         topics = {c.topic for c in conns}
         for t in (itf.STEERING_CMD, itf.ESTIMATE):
             if t not in topics:
                 raise KeyError(f"{path}: the bag has no {t}")
         for conn, _, raw in reader.messages(connections=conns):
-            msg = deserialize_message(bytes(raw), _msg_class(conn.msgtype))
+            msg = kbag.decode(reader, conn.msgtype, raw)
             ns = itf.stamp_ns(msg.header.stamp)
             if conn.topic == itf.STEERING_CMD:
                 if tuple(msg.name) == itf.STEERING_NAMES and msg.position:
@@ -107,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         orig = read_outputs(args.original)
         rep = read_outputs(args.replayed)
-    except (FileNotFoundError, KeyError, OSError, ValueError) as exc:
+    except (kbag.BagError, KeyError, OSError, ValueError) as exc:
         print(f"replay_check: error: {exc}", file=sys.stderr)
         return 2
     ok, lines = compare(orig, rep, args.tol)

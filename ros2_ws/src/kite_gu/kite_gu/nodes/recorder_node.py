@@ -44,7 +44,6 @@ closed chunks on disk), ``chunks`` and ``clock`` (latest sim time [s]).
 
 from __future__ import annotations
 
-import importlib
 import struct
 import sys
 import time
@@ -100,12 +99,6 @@ def read_only_guard(names: set[str]):
         return SetParametersResult(successful=True)
 
     return guard
-
-
-def message_class(msgtype: str):
-    """The Python class of ``pkg/msg/Type``."""
-    pkg, kind, name = msgtype.split("/")
-    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
 def clock_ns(data: bytes) -> int:
@@ -310,7 +303,7 @@ class RecorderNode(KiteNode):
             return
         msgtype = types[0]
         try:
-            cls = message_class(msgtype)
+            cls = kbag.message_class(msgtype)
         except (ImportError, AttributeError, ValueError) as exc:
             self._skip(name, f"type {msgtype} is not importable ({exc})")
             return

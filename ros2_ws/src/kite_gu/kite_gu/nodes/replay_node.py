@@ -56,7 +56,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock
 
 from kite_gu import bag as kbag
-from kite_gu.nodes.recorder_node import declare, message_class, read_only_guard
+from kite_gu.nodes.recorder_node import declare, read_only_guard
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode
 
@@ -170,7 +170,7 @@ class ReplayNode(KiteNode):
             ):
                 raise SystemExit(self._fatal(f"remap: two sources publish {dst}"))
             try:
-                cls = message_class(msgtype)
+                cls = kbag.message_class(msgtype)
             except (ImportError, AttributeError, ValueError) as exc:
                 raise SystemExit(
                     self._fatal(f"topic {src}: type {msgtype} is not available ({exc})")

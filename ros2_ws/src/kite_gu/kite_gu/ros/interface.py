@@ -176,7 +176,6 @@ def check_joint_state(
 ) -> Checked:
     """Validate joint names and array lengths (NaN values are passed on for the core to judge)."""
     t = from_time(msg.header.stamp)
-    bad = Checked(t, (), (), (), "")
     if tuple(msg.name) != names:
         return Checked(t, (), (), (), f"joint names {list(msg.name)} != {list(names)}")
     n = len(names)
@@ -192,7 +191,6 @@ def check_joint_state(
         if values and len(values) != n:
             return Checked(t, (), (), (), f"{key} has {len(values)} values, expected 0 or {n}")
         arrays[key] = values
-    del bad
     return Checked(t, arrays["position"], arrays["velocity"], arrays["effort"])
 
 
