@@ -129,7 +129,7 @@ def test_replay_reproduces_the_recorded_decisions(flown, tmp_path):
             str(ROOT / "scripts" / "replay.sh"),
             str(out / "bag"),
             "--rate",
-            "8",
+            "4",
             "--out",
             str(tmp_path / "replay"),
         ],

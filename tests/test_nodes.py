@@ -218,7 +218,7 @@ def test_reeling_node_torque_follows_eqn_t_mot_opt_and_the_phase(ros):
         assert itf.stamp_ns(cmds[0].header.stamp) == itf.stamp_ns(itf.to_time(0.01))
         phase.publish(String(data="retraction"))
         # the phase arrives; then reel-in: the speed reference ramps towards -2.5 m/s
-        for k in range(2, 600):  # in bursts of 50: the stream QoS keeps the last 200
+        for k in range(2, 600):  # in bursts of 50, well inside the stream QoS depth
             drums.publish(drum(0.01 * k, -2.5, 100.0))
             if k % 50 == 0:
                 assert spin_until(node, lambda k=k: len(cmds) >= k, 10.0), len(cmds)

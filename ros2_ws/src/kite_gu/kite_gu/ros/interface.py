@@ -99,7 +99,7 @@ SIM_STATE_NAMES = (
 #: Sensor streams and commands: reliable, deep enough that nothing is dropped in lockstep.
 STREAM_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=200,
+    depth=1000,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
