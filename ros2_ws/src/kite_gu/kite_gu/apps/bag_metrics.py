@@ -118,6 +118,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     diag = run["diagnostics"]
     t_end = float(run["t"][-1]) if len(run["t"]) else 0.0
+    latency = {}
+    for topic in ("steering_cmd", "main_drum_cmd"):
+        if f"latency_{topic}_p50_ms" in diag:
+            latency[topic] = {
+                k: float(diag[f"latency_{topic}_{k}"])
+                for k in ("p50_ms", "p99_ms", "max_ms", "samples")
+            }
     complete = [c for c in cycles if c.complete]
     safe = all(c.min_elevation > args.min_elevation for c in complete)
     enough = len(complete) >= args.cycles if args.cycles else bool(complete)
@@ -130,6 +137,8 @@ def main(argv: list[str] | None = None) -> int:
         "sim_node": diag,
         "wall_time": args.wall_time,
         "real_time_factor": t_end / args.wall_time if args.wall_time else None,
+        # wall time from the samples of a step leaving sim_node to its command arriving there
+        "control_latency": latency or None,
         "complete_cycles": len(complete),
         "within_safety_bounds": bool(safe),
         "cycles": [c.as_dict() for c in cycles],
@@ -142,6 +151,11 @@ def main(argv: list[str] | None = None) -> int:
         f"{len(complete)} complete cycles in {t_end:.1f} s of sim time{rt}; missed deadlines "
         f"{summary['missed_deadlines']}"
     )
+    for topic, lat in latency.items():
+        print(
+            f"control latency {topic}: p50 {lat['p50_ms']:.2f} ms, p99 {lat['p99_ms']:.2f} ms,"
+            f" max {lat['max_ms']:.2f} ms over the last {int(min(lat['samples'], 60000))} steps"
+        )
     return 0 if (enough and safe) else 1
 
 

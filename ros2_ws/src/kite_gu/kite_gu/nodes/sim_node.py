@@ -77,6 +77,7 @@ from kite_gu.ros.fastmsg import Wire as _Wire
 from kite_gu.ros.fastmsg import joint_template as _joint_template
 from kite_gu.ros.fastmsg import odom_template as _odom_template
 from kite_gu.ros.fastmsg import vector_template as _vector_template
+from kite_gu.ros.latency import LatencyTracker
 from kite_gu.ros.node_base import KiteNode, run_node
 
 SECTIONS = (
@@ -145,6 +146,9 @@ class SimNode(KiteNode):
         self.last_torque = float(p.control.reeling.torque_min)
         self.step_delta: float | None = None
         self.step_torque: float | None = None
+        # control latency: samples of step k published -> first command stamped t_k arrives
+        self.lat_steering = LatencyTracker(self.dt_ns)
+        self.lat_main_drum = LatencyTracker(self.dt_ns)
         self.create_subscription(
             JointState, itf.STEERING_CMD, self.guarded(self._on_steering), itf.STREAM_QOS, raw=True
         )
@@ -241,6 +245,7 @@ class SimNode(KiteNode):
         if cmd is None:
             return
         ns, self.last_delta = cmd
+        self.lat_steering.arrived(ns, time.monotonic())
         if self.state == "running" and self.mode == "lockstep" and self.step_delta is None:
             if ns == self.t_k_ns:
                 self.step_delta = self.last_delta
@@ -254,6 +259,7 @@ class SimNode(KiteNode):
         if cmd is None:
             return
         ns, self.last_torque = cmd
+        self.lat_main_drum.arrived(ns, time.monotonic())
         if self.state == "running" and self.mode == "lockstep" and self.step_torque is None:
             if ns == self.t_k_ns:
                 self.step_torque = self.last_torque
@@ -392,6 +398,9 @@ class SimNode(KiteNode):
             if s is not None:
                 effort = (self.force, _NAN, _NAN)
                 self.pub_drums.publish(self.w_drums.encode(sec, nsec, s.lengths, s.speeds, effort))
+            now = time.monotonic()
+            self.lat_steering.sent(self.t_k_ns, now)
+            self.lat_main_drum.sent(self.t_k_ns, now)
         # truth
         self.pub_odom.publish(self.w_odom.encode(sec, nsec, tr.position, tr.velocity))
         self.pub_sim_wind.publish(self.w_sim_wind.encode(sec, nsec, tr.wind_at_kite))
@@ -448,6 +457,15 @@ class SimNode(KiteNode):
         }
         for key in ("missed_deadlines", "rejected_commands"):
             values.setdefault(key, self.counters.get(key, 0))
+        for topic, tracker in (
+            ("steering_cmd", self.lat_steering),
+            ("main_drum_cmd", self.lat_main_drum),
+        ):
+            lat = tracker.summary()
+            values[f"latency_{topic}_p50_ms"] = lat["p50_ms"]
+            values[f"latency_{topic}_p99_ms"] = lat["p99_ms"]
+            values[f"latency_{topic}_max_ms"] = lat["max_ms"]
+            values[f"latency_{topic}_samples"] = tracker.count
         return values
 
 
