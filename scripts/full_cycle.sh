@@ -5,7 +5,7 @@
 #   scripts/full_cycle.sh [--retraction elevation|velocity-angle] [--cycles N] [--wind-speed V]
 #       [--wind-direction RAD] [--reel-in-speed V] [--turbulence I] [--seed S]
 #       [--side left|right] [--realtime] [--params FILE] [--out DIR] [--max-sim-time S]
-#       [--set KEY=VALUE ...]
+#       [--compression none|zstd] [--set KEY=VALUE ...]
 #
 # Leaves DIR/bag/ (rosbag2, MCAP), DIR/metrics.json, DIR/params.yaml, DIR/logs/*.log. Exit 0
 # only if every cycle completed within the safety bounds. Discovery is restricted to localhost
@@ -18,7 +18,7 @@ usage() { sed -n '2,13p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "full_cycle: error: $*" >&2; exit 2; }
 
 retraction=elevation cycles=3 wind_speed="" wind_direction="" reel_in="" turbulence=""
-seed="" side="" realtime=0 params="" out="" max_sim_time=""
+seed="" side="" realtime=0 params="" out="" max_sim_time="" compression=none
 sets=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -36,6 +36,7 @@ while [[ $# -gt 0 ]]; do
     --params) params=${2:?--params needs a file}; [[ -f "$params" ]] || die "--params: no such file '$params'"; shift 2 ;;
     --out) out=${2:?--out needs a directory}; shift 2 ;;
     --max-sim-time) max_sim_time=${2:?--max-sim-time needs seconds}; shift 2 ;;
+    --compression) case "${2:-}" in none|zstd) compression=$2 ;; *) die "--compression: expected none or zstd, got '${2:-}'" ;; esac; shift 2 ;;
     --set) sets+=("${2:?--set needs KEY=VALUE}"); shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
@@ -121,7 +122,7 @@ stop_all() {
 }
 trap 'stop_all; exit 130' INT TERM
 
-start recorder_node -p "output:=$out/bag"
+start recorder_node -p "output:=$out/bag" -p "compression:=$compression"
 start estimator_node -p use_sim_time:=true
 start controller_node -p use_sim_time:=true
 start reeling_node -p use_sim_time:=true

@@ -8,6 +8,7 @@ import math
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from kite_gu.ros import interface as itf
@@ -115,6 +116,8 @@ def test_bad_options_are_refused(tmp_path):
     assert proc.returncode == 2 and "--retraction" in proc.stderr
     proc = _run(tmp_path / "z", "--set", "control.supervisor.min_length=500", timeout=120)
     assert proc.returncode == 2 and "min_length" in proc.stderr
+    proc = _run(tmp_path / "w", "--compression", "lz5", timeout=120)
+    assert proc.returncode == 2 and "--compression" in proc.stderr
 
 
 def test_replay_reproduces_the_recorded_decisions(flown, tmp_path):
@@ -138,5 +141,62 @@ def test_replay_reproduces_the_recorded_decisions(flown, tmp_path):
         timeout=600,
     )
     assert rep.returncode == 0, rep.stdout[-3000:] + rep.stderr[-3000:]
+    assert "outputs match" in rep.stdout
+    assert " 0 missing in the replay, 0 differ" in rep.stdout
+
+
+def test_same_seed_gives_the_same_truth_in_the_bag(tmp_path):
+    """Lockstep determinism: two runs with turbulence and sensor noise from the same seed
+    record bit-identical truth (/sim/state, /sim/kite_odom) and commands; another seed does
+    not."""
+    from kite_gu import bag as kbag
+
+    args = ("--cycles", "1", "--turbulence", "0.1", "--set", "sim.duration=12")
+    args += ("--max-sim-time", "12", "--compression", "zstd")
+    runs = {}
+    for name, seed in (("a", "7"), ("b", "7"), ("c", "8")):
+        proc = _run(tmp_path / name, *args, "--seed", seed, timeout=300)
+        m = json.loads((tmp_path / name / "metrics.json").read_text())
+        assert m["missed_deadlines"] == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+        runs[name] = {
+            t: kbag.joint_state_arrays(tmp_path / name / "bag", t)
+            for t in (itf.SIM_STATE, itf.STEERING_CMD, itf.MAIN_DRUM_CMD)
+        }
+    for topic, a in runs["a"].items():
+        b = runs["b"][topic]
+        assert a["stamp"].size >= 1100, topic  # 12 s at 100 Hz
+        assert np.array_equal(a["stamp"], b["stamp"]), topic
+        for key in ("position", "velocity", "effort"):
+            assert np.array_equal(a[key], b[key], equal_nan=True), (topic, key)
+    a, c = runs["a"][itf.SIM_STATE], runs["c"][itf.SIM_STATE]
+    n = min(a["stamp"].size, c["stamp"].size)
+    assert not np.array_equal(a["position"][:n], c["position"][:n], equal_nan=True)
+
+
+def test_replay_of_the_committed_reference_bag(tmp_path):
+    """Regression on bags/reference (one short cycle recorded by
+    scripts/make_reference_bag.sh): today's estimator and controller, fed the recorded
+    /gu/* sensor topics, reproduce the recorded estimates and steering commands."""
+    ref = ROOT / "bags" / "reference"
+    assert (ref / "bag" / "metadata.yaml").exists(), "bags/reference is missing"
+    rep = subprocess.run(
+        [
+            "bash",
+            str(ROOT / "scripts" / "replay.sh"),
+            str(ref / "bag"),
+            "--rate",
+            "4",
+            "--out",
+            str(tmp_path / "replay"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    hint = (
+        "\nIf the estimator or controller changed on purpose, re-record the reference with"
+        " scripts/make_reference_bag.sh and commit it."
+    )
+    assert rep.returncode == 0, rep.stdout[-3000:] + rep.stderr[-3000:] + hint
     assert "outputs match" in rep.stdout
     assert " 0 missing in the replay, 0 differ" in rep.stdout
