@@ -198,7 +198,7 @@ def test_describe_lists_every_leaf_with_a_unit() -> None:
         assert isinstance(row[2], str) and row[2].strip(), f"{name}: no unit"
         assert row[4].strip(), f"{name}: no description"
     # The only non-leaf rows are the two event lists.
-    assert set(by_name) - set(leaves) == {"wind.gusts", "wind.direction_changes"}
+    assert set(by_name) - set(leaves) == {"wind.gusts", "wind.direction_changes", "sim.faults"}
     # Spot checks of content.
     assert by_name["wing.area"][1:3] == ("9", "m^2")
     assert by_name["wing.area"][5] == prm.PAPER_SYS

@@ -4,8 +4,9 @@ runner and by the bag analysis.
 Input: equally or unequally spaced samples (time [s], phase text, true elevation and azimuth
 [rad], line length [m], line force [N], mechanical power at the drum [W], elevation reference
 [rad] and wind direction [rad]). A *cycle* starts where a traction phase starts and ends where
-the next traction phase starts (or at the end of the data); a cycle without a retraction phase
-is *incomplete*. Energies integrate the drum's mechanical power ``P = T_m l_dot / r_d`` (``> 0``
+the next traction phase starts (or at the end of the data); traction resumed after a ``safe``
+interruption of traction continues its cycle. A cycle without a retraction phase is
+*incomplete*. Energies integrate the drum's mechanical power ``P = T_m l_dot / r_d`` (``> 0``
 generated) with the trapezoidal rule over the samples of each phase.
 """
 
@@ -96,8 +97,15 @@ def cycle_metrics(
     theta_ref = np.broadcast_to(np.asarray(theta_ref, dtype=float), (n,))
     phi_w = np.broadcast_to(np.asarray(phi_w, dtype=float), (n,))
     segs = _segments(phase)
-    # cycle boundaries: starts of traction runs (the data start counts as one)
-    starts = [a for name, a, _ in segs if name == "traction"]
+    # cycle boundaries: starts of traction runs (the data start counts as one), except a
+    # traction run resumed after a 'safe' interruption of traction (the same cycle goes on)
+    starts = []
+    before = ""  # the last phase other than safe
+    for name, a, _ in segs:
+        if name == "traction" and before != "traction":
+            starts.append(a)
+        if name != "safe":
+            before = name
     if not starts:
         return []
     bounds = starts + [n]

@@ -415,6 +415,44 @@ class InitialState:
     delta: float = param(0.0, "m", "initial steering position delta_m", -5.0, 5.0)
 
 
+#: Fault kinds sim_node injects (docs/faults.md); wind events are gusts/direction changes.
+FAULT_KINDS = ("dropout", "nan", "inf", "stuck", "spike", "bias", "saturate", "limit")
+#: What a fault acts on: a sensor stream, one field of it, or an actuator.
+FAULT_TARGETS = (
+    "line_angles",
+    "line_angles.azimuth",
+    "line_angles.elevation",
+    "drums",
+    "drums.length",
+    "drums.speed",
+    "load_cell",
+    "anemometer",
+    "anemometer.speed",
+    "anemometer.direction",
+    "steering",
+    "main_drum",
+)
+
+
+@record
+class FaultSpec:
+    """One injected fault (docs/faults.md): ``kind`` acting on ``target`` from ``start`` for
+    ``duration`` seconds of sim time, with ``value`` where the kind needs one."""
+
+    kind: str = choice("dropout", FAULT_KINDS, "what goes wrong")
+    target: str = choice("line_angles", FAULT_TARGETS, "the sensor stream (or field) or actuator")
+    start: float = param(0.0, "s", "sim time the fault begins", 0.0)
+    duration: float = param(
+        1.0, "s", "how long it lasts (1e9: to the end); a spike hits at least one sample", 0.0
+    )
+    value: float = param(
+        0.0,
+        "-",
+        "spike/bias: offset added (SI unit of the field); saturate: sign of the stop (+1/-1); "
+        "limit: torque bound [N m]",
+    )
+
+
 @record
 class SimParams:
     step: float = param(
@@ -469,7 +507,18 @@ class SimParams:
     duration: float = param(
         0.0, "s", "sim time after which sim_node stops stepping (0: no limit)", 0.0
     )
+    command_source_timeout: float = param(
+        1.0,
+        "s",
+        "sim_node follows one command source (header.frame_id) per command topic; another "
+        "source takes over only after the current one was silent this long (wall)",
+        0.0,
+        lo_open=True,
+        source="chosen: as sim.lockstep_deadline; a restarted controller takes over, a second "
+        "publisher beside a live one is ignored",
+    )
     initial: InitialState = sub(InitialState)
+    faults: tuple[FaultSpec, ...] = seq(FaultSpec, "injected sensor and actuator faults")
 
 
 _TUNED = "chosen in this model (docs/control.md)"
@@ -748,6 +797,15 @@ class SupervisorParams:
         "an invalid estimate for longer than this puts the supervisor in 'safe'",
         0.0,
     )
+    input_timeout_wall: float = param(
+        1.0,
+        "s",
+        "wall time without any input after which a node reports it stale and its safe reaction "
+        "begins (controller: phase 'safe', neutral steering), even when sim time stands still",
+        0.05,
+        source="chosen: above the worst scheduling stall seen on a loaded 2-core machine "
+        "(0.37 s), at the sim's lockstep deadline",
+    )
 
 
 @record
@@ -950,6 +1008,33 @@ class EstimatorParams:
     )
     anemometer_timeout: float = param(
         1.0, "s", "anemometer is stale after this long (it samples at 10 Hz)", 0.0, lo_open=True
+    )
+    wind_hold: float = param(
+        60.0,
+        "s",
+        "a stale anemometer's last (low-passed) wind is used this long before the estimate "
+        "becomes invalid (direction_source anemometer)",
+        0.0,
+        source="chosen: the wind direction changes over minutes; a dropout of the anemometer "
+        "must not stop the crosswind flight (docs/faults.md)",
+    )
+    sync_timeout_wall: float = param(
+        0.02,
+        "s",
+        "estimator_node: wall time a stamp waits for its line angles and drums before it is "
+        "estimated with what arrived (a sensor has dropped out)",
+        0.0,
+        lo_open=True,
+        source="chosen: 100x the usual gap between the two topics of one step, short enough "
+        "that a dropout does not stall the lockstep",
+    )
+    input_timeout_wall: float = param(
+        1.0,
+        "s",
+        "estimator_node: wall time without line angles or drums after which it reports the "
+        "input lost on /diagnostics (sim time may stand still meanwhile)",
+        0.05,
+        source="chosen: as control.supervisor.input_timeout_wall",
     )
     # --- wind -------------------------------------------------------------------------------
     direction_source: str = choice(
@@ -1161,6 +1246,24 @@ def _retraction_rules(c: RetractionParams, path: str) -> None:
         )
 
 
+_SENSOR_FAULTS = ("dropout", "nan", "inf", "stuck", "spike", "bias")
+_ACTUATOR_FAULTS = {"steering": ("stuck", "saturate"), "main_drum": ("limit",)}
+
+
+def _fault_rules(f: FaultSpec, path: str) -> None:
+    allowed = _ACTUATOR_FAULTS.get(f.target, _SENSOR_FAULTS)
+    if f.kind not in allowed:
+        raise ConfigError(
+            f"{path}kind: {f.kind!r} does not apply to {f.target!r} (allowed: {', '.join(allowed)})"
+        )
+    if f.kind in ("dropout", "stuck") and "." in f.target:
+        raise ConfigError(f"{path}target: {f.kind} acts on a whole stream, not {f.target!r}")
+    if f.kind == "saturate" and f.value not in (1.0, -1.0):
+        raise ConfigError(f"{path}value: saturate needs +1 or -1 (the stop), got {f.value!r}")
+    if f.kind == "limit" and not f.value > 0.0:
+        raise ConfigError(f"{path}value: limit needs a torque bound > 0 N m, got {f.value!r}")
+
+
 def _supervisor_rules(c: SupervisorParams, path: str) -> None:
     if not c.overfly_azimuth < c.overfly_stop_azimuth:
         raise ConfigError(
@@ -1211,6 +1314,7 @@ def _system_rules(s: SystemParams, path: str) -> None:
 
 
 _CROSS_RULES = {
+    FaultSpec: _fault_rules,
     WingParams: _wing_rules,
     RetractionParams: _retraction_rules,
     SupervisorParams: _supervisor_rules,
