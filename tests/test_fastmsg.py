@@ -471,6 +471,7 @@ def test_controller_fast_path_publishes_what_the_slow_path_does(ros):
     modes = set()
     for (t, out), cmd, state in zip(outs, cmds, states, strict=True):
         want = itf.joint_state(t, itf.STEERING_NAMES, [out.delta_ref])
+        want.header.frame_id = fastmsg.source_id("controller_node")  # the command's source
         if not math.isfinite(out.delta_ref):
             want.position = [0.0]
         assert_same_joint_state(cmd, want)
@@ -536,7 +537,9 @@ def test_reeling_fast_path_publishes_what_the_slow_path_does(ros):
     modes = set()
     for (t, out), cmd, state in zip(outs, cmds, states, strict=True):
         torque = out.torque if math.isfinite(out.torque) else 0.0
-        assert_same_joint_state(cmd, itf.joint_state(t, itf.MAIN_DRUM_NAMES, effort=[torque]))
+        want = itf.joint_state(t, itf.MAIN_DRUM_NAMES, effort=[torque])
+        want.header.frame_id = fastmsg.source_id("reeling_node")  # the command's source
+        assert_same_joint_state(cmd, want)
         assert_same_joint_state(state, rn.state_message(out, t))
         modes.add(state.header.frame_id)
     assert {"optimal", "hold_last", "reel_in_speed", "hold"} <= modes, modes

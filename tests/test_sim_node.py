@@ -115,10 +115,15 @@ class Commander:
     """
 
     def __init__(
-        self, domain: int, answer_until_ns: int | None = None, malformed_at_ns: int | None = None
+        self,
+        domain: int,
+        answer_until_ns: int | None = None,
+        malformed_at_ns: int | None = None,
+        rogue_from_ns: int | None = None,
     ):
         from rclpy.experimental import EventsExecutor
 
+        self.rogue_from_ns = rogue_from_ns
         self.answer_until_ns = answer_until_ns
         self.malformed_at_ns = malformed_at_ns
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -149,6 +154,10 @@ class Commander:
         self.pub_main = n.create_publisher(JointState, itf.MAIN_DRUM_CMD, q)
         self.executor = EventsExecutor(context=self.ctx)
         self.executor.add_node(n)
+        if rogue_from_ns is not None:  # a second, unexpected steering publisher
+            self.rogue = rclpy.create_node("rogue_commander", context=self.ctx)
+            self.pub_rogue = self.rogue.create_publisher(JointState, itf.STEERING_CMD, q)
+            self.executor.add_node(self.rogue)
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
 
@@ -190,6 +199,10 @@ class Commander:
             for topic, m in MALFORMED:
                 m.header.stamp = msg.header.stamp
                 (self.pub_steer if topic == "steering" else self.pub_main).publish(m)
+        if self.rogue_from_ns is not None and ns >= self.rogue_from_ns:
+            rogue = itf.joint_state(t, itf.STEERING_NAMES, position=[0.5])
+            rogue.header.frame_id = "rogue:1"
+            self.pub_rogue.publish(rogue)  # before the real one: it would win the handshake
         self.pub_steer.publish(itf.joint_state(t, itf.STEERING_NAMES, position=[STEERING]))
         m = itf.joint_state(t, itf.MAIN_DRUM_NAMES, effort=[TORQUE])
         m.header.stamp = msg.header.stamp  # exactly the stamp received
@@ -309,6 +322,33 @@ def test_missed_deadlines_and_determinism(answered_run):
         for a, b in zip(ref.state[: n + 1], cmd.state[: n + 1], strict=True):
             assert list(a.position) == list(b.position)
         assert sim.stop(signal.SIGINT) == 0, sim.output
+    finally:
+        cmd.close()
+        sim.kill()
+
+
+@pytest.mark.integration
+def test_a_second_command_publisher_is_detected_reported_and_ignored():
+    """From t = 0.5 s a second node publishes steering commands (0.5 m, another source in
+    header.frame_id) before the real commander's: sim_node keeps following the first source,
+    counts the ignored commands and names both publishers on /diagnostics (WARN)."""
+    cmd, sim = run_lockstep({"rogue_from_ns": 50 * DT_NS}, "sim.duration:=2.0")
+    try:
+        wait_for(lambda: cmd.last_diag().get("ended") == "duration", 30.0, "ended=duration")
+        wait_for(
+            lambda: "publishers on" in cmd.last_diag().get("command_publishers", ""),
+            5.0,
+            "the second publisher on /diagnostics",
+        )
+        d = cmd.last_diag()
+        assert int(d["ignored_steering_cmd"]) >= 140, d  # 1.5 s at 100 Hz, none applied
+        assert "rogue_commander" in d["command_publishers"], d
+        assert "test_commander" in d["command_publishers"], d
+        assert d["_level"] == "1"
+        assert d["missed_deadlines"] == "0"
+        i = itf.SIM_STATE_NAMES.index("steering")
+        assert max(abs(m.position[i]) for m in cmd.state) < 1e-9  # steering stayed at 0
+        assert sim.stop(signal.SIGTERM) == 0, sim.output
     finally:
         cmd.close()
         sim.kill()

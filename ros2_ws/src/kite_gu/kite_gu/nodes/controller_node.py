@@ -16,6 +16,17 @@ estimator_node publishes; anything else is decoded in full and checked as before
 steering command and the state are serialized templates (one per mode for the state) with
 the stamp and values patched in place, published as bytes.
 
+Lost input (``control.supervisor.input_timeout_wall``, wall clock): when no estimate arrives
+for that long, even with sim time standing still (a stopped estimator, a cut link), the node
+publishes phase ``safe`` and neutral steering (10 Hz, stamped with the last estimate's stamp,
+so the ground unit applies it as its last command) and reports WARN on ``/diagnostics``; the
+next estimate resumes the supervisor where it was.
+
+Restart: the node parameters ``resume_phase`` (one of the phases, empty: start in traction),
+``resume_cycle`` and ``resume_side`` (+1 left, -1 right) start the supervisor mid-run, as a
+process supervisor restarting a killed controller does (``scripts/full_cycle.sh --fault
+kill:controller_node@T``).
+
 Start-up in lockstep (``use_sim_time``): ``/estimator/estimate`` is subscribed once
 ``/gu/steering_cmd`` is matched to the ground unit (a subscriber that publishes
 ``/gu/line_angles``), at most 10 s after start (``fastmsg.when_connected``).
@@ -26,9 +37,10 @@ from __future__ import annotations
 import math
 import sys
 
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import Float64, String
 
 from kite_gu.core import control as ctl
 from kite_gu.core.errors import ConfigError
@@ -81,19 +93,69 @@ class ControllerNode(KiteNode):
             self.sup = ctl.Supervisor(self.params)
         except ConfigError as exc:
             raise SystemExit(self._fatal(str(exc))) from None
+        self._resume()
         self.pub_cmd = self.create_publisher(JointState, itf.STEERING_CMD, itf.STREAM_QOS)
         self.pub_state = self.create_publisher(JointState, itf.CONTROLLER_STATE, itf.STREAM_QOS)
         self.pub_phase = self.create_publisher(String, itf.PHASE, itf.LATCHED_QOS)
-        self._cmd_wire = fastmsg.joint_wire(itf.STEERING_NAMES, position=1)
+        self.pub_scale = self.create_publisher(Float64, itf.REEL_IN_SCALE, itf.LATCHED_QOS)
+        self._scale = math.nan
+        # header.frame_id: this process as the command's source (sim_node arbitrates)
+        self._cmd_wire = fastmsg.joint_wire(
+            itf.STEERING_NAMES, fastmsg.source_id(self.get_name()), position=1
+        )
         self._state_wires = fastmsg.WireCache(_state_wire)
         self._phase = ""
         self._publish_phase(self.sup.phase)
         self.last: ctl.ControlOutput | None = None
-        self._last_stamp = None
+        self._last_stamp = (0, 0)
+        self._safe_timer = None
+        self.watch_input(itf.ESTIMATE, self.params.control.supervisor.input_timeout_wall)
         # in lockstep, the estimates once the command reaches the ground unit
         self._start_timer = fastmsg.when_connected(
             self, self.pub_cmd, itf.LINE_ANGLES, self._subscribe_inputs
         )
+
+    def _resume(self) -> None:
+        d = ParameterDescriptor
+        phase = self.declare_parameter(
+            "resume_phase", "", d(description="start the supervisor in this phase (restart)")
+        ).value
+        cycle = self.declare_parameter(
+            "resume_cycle", 0, d(description="completed cycles when resuming [-]")
+        ).value
+        side = self.declare_parameter(
+            "resume_side", 1.0, d(description="retraction side when resuming: +1 left, -1 right")
+        ).value
+        if not phase:
+            return
+        if phase not in ctl.PHASES:
+            raise SystemExit(self._fatal(f"resume_phase: {phase!r} is not one of {ctl.PHASES}"))
+        if not (isinstance(cycle, int) and cycle >= 0):
+            raise SystemExit(self._fatal(f"resume_cycle: expected an integer >= 0, got {cycle!r}"))
+        if side not in (1.0, -1.0):
+            raise SystemExit(self._fatal(f"resume_side: expected +1 or -1, got {side!r}"))
+        self.sup.reset(phase)
+        self.sup.cycle = cycle
+        self.sup.side = float(side)
+        self.get_logger().warning(f"resuming in phase {phase}, cycle {cycle}, side {side:+g}")
+
+    def on_input_lost(self, name: str, age: float) -> None:
+        self.diag_level, self.diag_message = 1, f"safe: no estimate for {age:.2f} s (wall)"
+        self._publish_phase(ctl.SAFE)
+        self._send_neutral()
+        self._safe_timer = self.create_timer(
+            0.1, self.guarded(self._send_neutral), clock=self.steady
+        )
+
+    def on_input_back(self, name: str) -> None:
+        if self._safe_timer is not None:
+            self.destroy_timer(self._safe_timer)
+            self._safe_timer = None
+        self.diag_level, self.diag_message = 0, "ok"
+
+    def _send_neutral(self) -> None:
+        self._send(*self._last_stamp, 0.0)
+        self.count("neutral_commands")
 
     def _subscribe_inputs(self) -> None:
         self.create_subscription(
@@ -117,7 +179,15 @@ class ControllerNode(KiteNode):
             self.pub_phase.publish(String(data=phase))
             self.get_logger().info(f"phase: {phase}")
 
+    def _publish_scale(self, scale: float) -> None:
+        """The overfly protection's reel-in scale, on change (the reeling node applies it)."""
+        if scale == self._scale or (abs(scale - self._scale) < 1e-3 and scale not in (0.0, 1.0)):
+            return
+        self._scale = scale
+        self.pub_scale.publish(Float64(data=float(scale)))
+
     def _on_estimate(self, data: bytes) -> None:
+        self.fed(itf.ESTIMATE)
         r = ESTIMATE_READER.read(data)
         if r is None:
             return self._on_estimate_slow(data)
@@ -147,6 +217,7 @@ class ControllerNode(KiteNode):
         """One control step: the command stamped ``sec, nsec`` (the estimate's), the state."""
         out = self.sup.update(est.t, est)
         self.last = out
+        self._last_stamp = (sec, nsec)
         self._send(sec, nsec, out.delta_ref)
         k = self.sup.design.k
         w = self._state_wires.get(out.mode)
@@ -155,6 +226,7 @@ class ControllerNode(KiteNode):
         else:
             self.pub_state.publish(w.encode(*fastmsg.split_stamp(est.t), state_values(out, k)))
         self._publish_phase(out.phase)
+        self._publish_scale(out.reel_in_scale)
         self.count("commands")
         if out.phase == ctl.SAFE:
             self.diag_level, self.diag_message = 1, "safe: estimate invalid"

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.serialization import deserialize_message
@@ -160,6 +161,12 @@ class EstimatorNode(KiteNode):
         self.est = Estimator(self.params.estimator)
         self.phase = "traction"
         self._pending: dict[int, dict] = {}
+        self._pending_wall: dict[int, float] = {}  # wall time the first sample of a stamp came
+        self._sync_timer = self.create_timer(
+            0.005, self.guarded(self._flush_stale), clock=self.steady
+        )
+        for topic in (itf.LINE_ANGLES, itf.DRUMS):
+            self.watch_input(topic, self.params.estimator.input_timeout_wall)
         self._wind: list[AnemometerSample] = []
         self._last_ns = -1
         self.pub_est = self.create_publisher(JointState, itf.ESTIMATE, itf.STREAM_QOS)
@@ -209,6 +216,7 @@ class EstimatorNode(KiteNode):
         self.count("wind")
 
     def _on_angles(self, data: bytes) -> None:
+        self.fed(itf.LINE_ANGLES)
         r = _ANGLES.read(data)
         if r is None:
             msg = self._decode(data, itf.LINE_ANGLES)
@@ -229,6 +237,7 @@ class EstimatorNode(KiteNode):
         self._add(ns, {"angles": LineAngleSample(c.t, c.position[0], c.position[1])})
 
     def _on_drums(self, data: bytes) -> None:
+        self.fed(itf.DRUMS)
         r = _DRUMS.read(data)
         if r is None:
             msg = self._decode(data, itf.DRUMS)
@@ -261,6 +270,7 @@ class EstimatorNode(KiteNode):
         entry = self._pending.get(ns)
         if entry is None:
             self._pending[ns] = samples
+            self._pending_wall[ns] = time.monotonic()
         else:
             entry.update(samples)
         # An entry is estimated once it has both line angles and drums. Topics are delivered
@@ -271,9 +281,25 @@ class EstimatorNode(KiteNode):
             entry = self._pending[oldest]
             if ("angles" in entry and "drums" in entry) or len(self._pending) > MAX_PENDING:
                 del self._pending[oldest]
+                del self._pending_wall[oldest]
                 self._update(oldest, entry)
             else:
                 break
+
+    def _flush_stale(self) -> None:
+        """Wall timer: a stamp that waited ``estimator.sync_timeout_wall`` for its other
+        stream is estimated with what it has (that stream has dropped out)."""
+        if not self._pending:
+            return
+        limit = time.monotonic() - self.params.estimator.sync_timeout_wall
+        while self._pending:
+            oldest = min(self._pending)
+            if self._pending_wall[oldest] > limit:
+                break
+            entry = self._pending.pop(oldest)
+            del self._pending_wall[oldest]
+            self.count("incomplete_stamps")
+            self._update(oldest, entry)
 
     def _update(self, ns: int, entry: dict) -> None:
         t = ns * 1e-9
@@ -314,7 +340,12 @@ class EstimatorNode(KiteNode):
                 )
                 if not ok
             )
+        lost = self.input_lost()
+        if lost:
+            self.diag_level = 1
+            self.diag_message = "no input for input_timeout_wall: " + ", ".join(lost)
         return {
+            "inputs_lost": ", ".join(lost) or "none",
             "t": e.t,
             "valid": e.valid,
             "phi_w": e.phi_w,

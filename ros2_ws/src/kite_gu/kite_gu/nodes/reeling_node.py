@@ -2,7 +2,9 @@
 
 Answers every ``/gu/drums`` message with ``/gu/main_drum_cmd`` of the same stamp: the torque
 for the last phase received on ``/controller/phase`` (``traction`` until the first one arrives),
-the main drum's reel-out speed (``velocity[0]``) and the load-cell force (``effort[0]``). The
+the main drum's reel-out speed (``velocity[0]``) and the load-cell force (``effort[0]``); in
+retraction the reel-in speed is scaled by the last ``/controller/reel_in_scale`` (the
+supervisor's overfly protection, published on change). The
 command is bounded and slew-rate limited by the core; a malformed message is refused and
 answered with the last command (the drum is never handed a NaN). ``/reeling/state`` carries the
 torque, the speed reference and the unbounded torque (the mode in ``header.frame_id``).
@@ -25,7 +27,7 @@ import sys
 
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import Float64, String
 
 from kite_gu.core.control import PHASES
 from kite_gu.core.reeling import Reeling, ReelingOutput
@@ -59,10 +61,19 @@ class ReelingNode(KiteNode):
         self.phase = "traction"
         self.pub_cmd = self.create_publisher(JointState, itf.MAIN_DRUM_CMD, itf.STREAM_QOS)
         self.pub_state = self.create_publisher(JointState, itf.REELING_STATE, itf.STREAM_QOS)
-        self._cmd_wire = fastmsg.joint_wire(itf.MAIN_DRUM_NAMES, effort=1)
+        # header.frame_id: this process as the command's source (sim_node arbitrates)
+        self._cmd_wire = fastmsg.joint_wire(
+            itf.MAIN_DRUM_NAMES, fastmsg.source_id(self.get_name()), effort=1
+        )
         self._state_wires = fastmsg.WireCache(_state_wire)
         self.create_subscription(String, itf.PHASE, self.guarded(self._on_phase), itf.LATCHED_QOS)
+        self.reel_in_scale = 1.0
+        self.create_subscription(
+            Float64, itf.REEL_IN_SCALE, self.guarded(self._on_scale), itf.LATCHED_QOS
+        )
         self.last: ReelingOutput | None = None
+        # no drums for input_timeout_wall: WARN; the ground unit keeps the last (bounded) torque
+        self.watch_input(itf.DRUMS, self.params.control.supervisor.input_timeout_wall)
         # in lockstep, the drums once the command reaches the ground unit
         self._start_timer = fastmsg.when_connected(
             self, self.pub_cmd, itf.DRUMS, self._subscribe_inputs
@@ -86,7 +97,16 @@ class ReelingNode(KiteNode):
             return
         self.phase = msg.data
 
+    def _on_scale(self, msg: Float64) -> None:
+        v = msg.data
+        if not (0.0 <= v <= 1.0):
+            self.count("rejected reel_in_scale")
+            self.diag_message = f"rejected reel_in_scale {v!r} (expected 0..1)"
+            return
+        self.reel_in_scale = v
+
     def _on_drums(self, data: bytes) -> None:
+        self.fed(itf.DRUMS)
         r = _DRUMS.read(data)
         if r is None:
             return self._on_drums_slow(data)
@@ -119,7 +139,7 @@ class ReelingNode(KiteNode):
 
     def _answer(self, sec: int, nsec: int, t: float, speed: float, force: float) -> None:
         """The command stamped ``sec, nsec`` (the drums'), and the state."""
-        out = self.reel.update(t, self.phase, speed, force)
+        out = self.reel.update(t, self.phase, speed, force, self.reel_in_scale)
         self.last = out
         self._send(sec, nsec, out.torque)
         w = self._state_wires.get(out.mode)
@@ -132,6 +152,12 @@ class ReelingNode(KiteNode):
     def _send(self, sec: int, nsec: int, torque: float) -> None:
         value = float(torque) if math.isfinite(torque) else 0.0
         self.pub_cmd.publish(self._cmd_wire.encode(sec, nsec, (value,)))
+
+    def on_input_lost(self, name: str, age: float) -> None:
+        self.diag_level, self.diag_message = 1, f"no {name} for {age:.2f} s (wall)"
+
+    def on_input_back(self, name: str) -> None:
+        self.diag_level, self.diag_message = 0, "ok"
 
     def diagnostic_values(self) -> dict:
         o = self.last

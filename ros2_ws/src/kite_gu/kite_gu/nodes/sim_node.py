@@ -25,7 +25,9 @@ Lockstep (``sim.mode: lockstep``)
     torque ``control.reeling.torque_min``): there are no samples at ``t = 0`` for anyone to
     answer (the sensors' first samples fall at ``t = dt``). From ``k = 1`` on each step
     publishes ``/clock = t_k``, the samples due at ``t_k`` and the truth, then waits for
-    ``/gu/steering_cmd`` **and** ``/gu/main_drum_cmd`` stamped ``t_k`` (integer nanoseconds).
+    ``/gu/steering_cmd`` **and** ``/gu/main_drum_cmd`` stamped ``t_k`` (integer nanoseconds);
+    a step without a ``/gu/drums`` sample does not wait for ``/gu/main_drum_cmd`` (nothing to
+    answer), one without drums and line angles waits for neither.
     The second of them steps the simulator at once, inside its callback, and publishes step
     ``k + 1``; no sleeping in the loop. A wall timer checks the deadline: when
     ``sim.lockstep_deadline`` has passed since step ``k`` was published, the step goes on with
@@ -68,11 +70,12 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
 from kite_gu.core.errors import ConfigError, SimulationEnded
+from kite_gu.core.faults import FaultInjector
 from kite_gu.core.params import SystemParams
 from kite_gu.core.sensors import Measurements
 from kite_gu.core.simulator import Commands, Simulator, Truth
 from kite_gu.ros import interface as itf
-from kite_gu.ros.fastmsg import SENT_NSEC, SENT_SEC, parse_joint_state
+from kite_gu.ros.fastmsg import SENT_NSEC, SENT_SEC, parse_joint_state, read_frame_id
 from kite_gu.ros.fastmsg import Wire as _Wire
 from kite_gu.ros.fastmsg import joint_template as _joint_template
 from kite_gu.ros.fastmsg import odom_template as _odom_template
@@ -117,6 +120,10 @@ class SimNode(KiteNode):
         self.dt_ns = int(round(self.dt * 1e9))
         self.r_drum = p.main_drum.radius
         self.sim = Simulator(p)
+        # injected faults (sim.faults, docs/faults.md): the samples the controllers get and the
+        # commands the actuators act on; the truth topics stay true
+        self.faults = FaultInjector(p.sim.faults, p.actuator.delta_max)
+        self.faults_active: list[str] = []
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
 
         # --- publishers
@@ -146,6 +153,8 @@ class SimNode(KiteNode):
         self.last_torque = float(p.control.reeling.torque_min)
         self.step_delta: float | None = None
         self.step_torque: float | None = None
+        self.owner: dict[str, str | None] = {}  # command topic -> the source followed
+        self.owner_seen: dict[str, float] = {}  # wall time of its last command
         # control latency: samples of step k published -> first command stamped t_k arrives
         self.lat_steering = LatencyTracker(self.dt_ns)
         self.lat_main_drum = LatencyTracker(self.dt_ns)
@@ -171,6 +180,7 @@ class SimNode(KiteNode):
         self.t_wall_run = math.nan  # wall time stepping began
         self.t_wall_end = math.nan
         self.startup_warning = ""
+        self.command_publishers_warning = ""
         self.step_timer = None
         self.check_timer = self.create_timer(
             self._check_period(p), self.guarded(self._on_check), clock=self.wall
@@ -223,6 +233,8 @@ class SimNode(KiteNode):
                 and all(len(x) < 2 for x in arrays)
                 and all(math.isfinite(v) for x in arrays for v in x)
             ):
+                if not self._source_ok(topic, read_frame_id(data)):
+                    return None
                 return ns, a[0]
         # Malformed (or an encoding the fast parser does not read): the full decoder says why.
         try:
@@ -238,7 +250,38 @@ class SimNode(KiteNode):
         if not all(math.isfinite(v) for x in values for v in x):
             self._reject(topic, f"non-finite value in {values}")
             return None
+        if not self._source_ok(topic, msg.header.frame_id):
+            return None
         return itf.stamp_ns(msg.header.stamp), values[which][0]
+
+    def _source_ok(self, topic: str, source: str | None) -> bool:
+        """One command source per topic: the first one heard; another takes over only after
+        the current one was silent for ``sim.command_source_timeout`` (a restarted node).
+        Commands from any other source are ignored, counted and reported."""
+        now = time.monotonic()
+        owner = self.owner.get(topic)
+        if source == owner:
+            self.owner_seen[topic] = now
+            return True
+        silent = now - self.owner_seen.get(topic, -math.inf)
+        if owner is None or silent > self.params.sim.command_source_timeout:
+            if owner is not None:
+                self.get_logger().warning(
+                    f"{topic}: command source {owner!r} silent for {silent:.2f} s; following "
+                    f"{source!r}"
+                )
+                self.count("source_changes")
+            self.owner[topic] = source
+            self.owner_seen[topic] = now
+            return True
+        self.count("ignored_commands")
+        self.count(f"ignored_{topic}")
+        self.diag_message = f"ignored {topic} from {source!r} (following {owner!r})"
+        self.get_logger().warning(
+            f"ignored {topic} from a second source {source!r}; following {owner!r}",
+            throttle_duration_sec=1.0,
+        )
+        return False
 
     def _on_steering(self, data: bytes) -> None:
         cmd = self._command(data, "steering_cmd", itf.STEERING_NAMES, 0)
@@ -334,11 +377,15 @@ class SimNode(KiteNode):
             )
 
     def _lockstep_advance(self) -> None:
-        d = self.last_delta if self.step_delta is None else self.step_delta
-        tq = self.last_torque if self.step_torque is None else self.step_torque
-        self.step_delta = self.step_torque = None
-        if self._step(d, tq):
+        while True:
+            d = self.last_delta if self.step_delta is None else self.step_delta
+            tq = self.last_torque if self.step_torque is None else self.step_torque
+            self.step_delta = self.step_torque = None
+            if not self._step(d, tq):
+                return
             self.deadline = time.monotonic() + self.params.sim.lockstep_deadline
+            if self.step_delta is None or self.step_torque is None:
+                return  # wait for the answers (else nothing was published to answer: go on)
 
     def _realtime_step(self) -> None:
         if self.state == "running":
@@ -346,19 +393,46 @@ class SimNode(KiteNode):
 
     def _step(self, delta_ref: float, torque: float) -> bool:
         """Integrate one period and publish step ``k + 1``; whether to go on."""
+        if self.faults.faults:
+            t = self.t_k_ns * 1e-9
+            delta_ref, torque = self.faults.commands(t, delta_ref, torque)
+            self._report_faults(t + self.dt)
         try:
             truth, meas = self.sim.step(Commands(delta_ref, torque), self.dt)
         except SimulationEnded as exc:
             self._end(exc.reason, crashed=True)
             return False
+        if self.faults.faults:
+            meas = self.faults.measurements(meas)
         self.k += 1
         self.t_k_ns = self.k * self.dt_ns
         self._publish(truth, meas)
+        if self.mode == "lockstep":
+            # Only samples that were published can be answered: without drums (a dropout, a
+            # slower sensor) the reeling has nothing to answer, without drums and line angles
+            # the estimator neither; those commands stay as they are, without a wait.
+            if meas.drums is None:
+                self.step_torque = self.last_torque
+                if meas.line_angles is None:
+                    self.step_delta = self.last_delta
         duration = self.params.sim.duration
         if duration > 0.0 and self.t_k_ns >= int(round(duration * 1e9)) - self.dt_ns // 2:
             self._end("duration", crashed=False)
             return False
         return True
+
+    def _report_faults(self, t: float) -> None:
+        """Log each injected fault as it begins and ends."""
+        now = self.faults.active(t)
+        if now == self.faults_active:
+            return
+        for f in now:
+            if f not in self.faults_active:
+                self.get_logger().warning(f"injected fault begins at t = {t:.2f} s: {f}")
+        for f in self.faults_active:
+            if f not in now:
+                self.get_logger().info(f"injected fault ends at t = {t:.2f} s: {f}")
+        self.faults_active = now
 
     def _end(self, reason: str, crashed: bool) -> None:
         self.state = "ended"
@@ -423,15 +497,32 @@ class SimNode(KiteNode):
         self.pub_state.publish(self.w_state.encode(sec, nsec, position, rates + self.nan_rates))
 
     # ------------------------------------------------------------------------ diagnostics
+    def _check_command_publishers(self) -> None:
+        """More than one publisher on a command topic: say which nodes (WARN)."""
+        for topic in (itf.STEERING_CMD, itf.MAIN_DRUM_CMD):
+            infos = self.get_publishers_info_by_topic(topic)
+            if len(infos) > 1:
+                nodes = sorted(f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos)
+                self.command_publishers_warning = (
+                    f"{len(infos)} publishers on {topic}: {', '.join(nodes)}"
+                )
+                return
+        self.command_publishers_warning = ""
+
     def _publish_diagnostics(self) -> None:
+        self._check_command_publishers()
+        if self.command_publishers_warning:
+            self.get_logger().warning(self.command_publishers_warning, throttle_duration_sec=5.0)
         if self.state == "ended" and self.crashed:
             self.diag_level = _ERROR
-        elif self.startup_warning or self.counters.keys() & {
-            "missed_deadlines",
-            "rejected_commands",
-            "callback_errors",
-        }:
+        elif (
+            self.startup_warning
+            or self.command_publishers_warning
+            or self.counters.keys() & {"missed_deadlines", "rejected_commands", "callback_errors"}
+        ):
             self.diag_level = _WARN
+            if self.diag_message == "ok" and self.command_publishers_warning:
+                self.diag_message = self.command_publishers_warning
             if self.diag_message == "ok" and self.startup_warning:
                 self.diag_message = f"started without: {self.startup_warning}"
         else:
@@ -454,6 +545,10 @@ class SimNode(KiteNode):
             "sim_time": self.t_k_ns * 1e-9,
             "real_time_factor": self.real_time_factor(),
             "ended": self.ended,
+            "faults_active": ", ".join(self.faults_active) or "none",
+            "faults_configured": len(self.faults.faults),
+            "command_sources": ", ".join(f"{k}={v}" for k, v in self.owner.items()) or "none",
+            "command_publishers": self.command_publishers_warning or "one per topic",
         }
         for key in ("missed_deadlines", "rejected_commands"):
             values.setdefault(key, self.counters.get(key, 0))

@@ -56,6 +56,27 @@ def read_stamp(data: bytes) -> tuple[int, int] | None:
     return _STAMP.unpack_from(data, 4)
 
 
+def read_frame_id(data: bytes) -> str | None:
+    """``header.frame_id`` of a little-endian CDR message, ``None`` if unreadable."""
+    if data[:2] != CDR_LE or len(data) < 16:
+        return None
+    (n,) = _U32.unpack_from(data, 12)
+    if n < 1 or 16 + n > len(data):
+        return None
+    try:
+        return data[16 : 16 + n - 1].decode()
+    except UnicodeDecodeError:
+        return None
+
+
+def source_id(node_name: str) -> str:
+    """The ``header.frame_id`` a commanding node puts on its commands: ``<node>:<pid>``, so
+    the ground unit can tell two publishers of one command topic apart."""
+    import os
+
+    return f"{node_name}:{os.getpid()}"
+
+
 def sentinels(start: int, n: int) -> list[float]:
     """Distinct float64 markers for the fields a template patches."""
     return [1e300 * (1.0 + (start + i) / 1024.0) for i in range(n)]

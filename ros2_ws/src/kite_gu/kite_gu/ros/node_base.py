@@ -17,6 +17,7 @@ import dataclasses
 import math
 import os
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -29,6 +30,7 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -140,7 +142,11 @@ class KiteNode(Node):
         self.params: SystemParams = params
         self.add_on_set_parameters_callback(self._on_set)
         self._diag_pub = self.create_publisher(DiagnosticArray, itf.DIAGNOSTICS, 10)
-        self._diag_timer = self.create_timer(1.0, self._publish_diagnostics)
+        # wall clock: health is reported while sim time stands still (a stopped sim, a cut link)
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._diag_timer = self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
+        self._watch: dict[str, list] = {}  # input -> [timeout, last wall time, lost]
+        self._watch_timer = None
         self.counters: dict[str, int] = {}
         self.diag_level = _OK
         self.diag_message = "ok"
@@ -202,6 +208,48 @@ class KiteNode(Node):
         st.values = [KeyValue(key=k, value=_fmt(v)) for k, v in values.items()]
         arr.status = [st]
         self._diag_pub.publish(arr)
+
+    # ------------------------------------------------------------------------- watchdogs
+    def watch_input(self, name: str, timeout: float) -> None:
+        """Watch an input on the wall clock: :meth:`on_input_lost` once no :meth:`fed` for
+        ``timeout`` seconds, :meth:`on_input_back` at the next :meth:`fed`. Armed by the first
+        :meth:`fed` (a graph still starting up is not a lost input)."""
+        self._watch[name] = [timeout, None, False]
+        if self._watch_timer is None:
+            self._watch_timer = self.create_timer(
+                0.05, self.guarded(self._check_inputs), clock=self.steady
+            )
+
+    def fed(self, name: str) -> None:
+        """An input arrived."""
+        w = self._watch.get(name)
+        if w is None:
+            return
+        w[1] = time.monotonic()
+        if w[2]:
+            w[2] = False
+            self.count(f"input_back_{name.strip('/').replace('/', '_')}")
+            self.get_logger().info(f"{name} is back")
+            self.on_input_back(name)
+
+    def input_lost(self) -> list[str]:
+        """The watched inputs that are lost now."""
+        return [n for n, w in self._watch.items() if w[2]]
+
+    def _check_inputs(self) -> None:
+        now = time.monotonic()
+        for name, w in self._watch.items():
+            if w[1] is not None and not w[2] and now - w[1] > w[0]:
+                w[2] = True
+                self.count(f"input_lost_{name.strip('/').replace('/', '_')}")
+                self.get_logger().warning(f"no {name} for {now - w[1]:.2f} s (wall)")
+                self.on_input_lost(name, now - w[1])
+
+    def on_input_lost(self, name: str, age: float) -> None:
+        """A watched input stopped (subclasses: the safe reaction)."""
+
+    def on_input_back(self, name: str) -> None:
+        """A lost input came back."""
 
     def guarded(self, fn: Callable) -> Callable:
         """Wrap a callback: an exception is logged and counted, the node stays up."""
