@@ -5,8 +5,10 @@
 #   scripts/full_cycle.sh [--retraction elevation|velocity-angle] [--cycles N] [--wind-speed V]
 #       [--wind-direction RAD] [--reel-in-speed V] [--turbulence I] [--seed S]
 #       [--side left|right] [--realtime] [--params FILE] [--out DIR] [--max-sim-time S]
-#       [--compression none|zstd] [--set KEY=VALUE ...]
+#       [--compression none|zstd] [--fault SPEC ...] [--set KEY=VALUE ...]
 #
+# --fault injects a fault (repeatable; syntax and designed reactions in docs/faults.md), e.g.
+# dropout:line_angles@60+5, gust@60+5=0.5, stuck:steering@70+3, kill:controller_node@60.
 # Leaves DIR/bag/ (rosbag2, MCAP), DIR/metrics.json, DIR/params.yaml, DIR/logs/*.log. Exit 0
 # only if every cycle completed within the safety bounds. Discovery is restricted to localhost
 # and a fresh ROS_DOMAIN_ID is used, so parallel runs never see each other.
@@ -14,12 +16,13 @@ set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
-usage() { sed -n '2,13p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "full_cycle: error: $*" >&2; exit 2; }
 
 retraction=elevation cycles=3 wind_speed="" wind_direction="" reel_in="" turbulence=""
 seed="" side="" realtime=0 params="" out="" max_sim_time="" compression=none
 sets=()
+faults=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --retraction) [[ $# -ge 2 ]] || die "--retraction needs a value"
@@ -37,6 +40,7 @@ while [[ $# -gt 0 ]]; do
     --out) out=${2:?--out needs a directory}; shift 2 ;;
     --max-sim-time) max_sim_time=${2:?--max-sim-time needs seconds}; shift 2 ;;
     --compression) case "${2:-}" in none|zstd) compression=$2 ;; *) die "--compression: expected none or zstd, got '${2:-}'" ;; esac; shift 2 ;;
+    --fault) faults+=("${2:?--fault needs a SPEC (docs/faults.md)}"); shift 2 ;;
     --set) sets+=("${2:?--set needs KEY=VALUE}"); shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
@@ -70,6 +74,8 @@ fi
 [[ -n "$side" ]] && args+=(--set "control.retraction.side=$side")
 [[ $realtime -eq 1 ]] && args+=(--set "sim.mode=realtime")
 for s in "${sets[@]}"; do args+=(--set "$s"); done
+for f in "${faults[@]}"; do args+=(--fault "$f"); done
+args+=(--process-faults "$out/process_faults.txt")
 python -m kite_gu.apps.run_params "${args[@]}" || exit 2
 
 # --- isolation ------------------------------------------------------------------------------
@@ -92,19 +98,45 @@ run_exe() {  # name, args... (exec: the background job's PID is the node's own P
 
 pids=()
 names=()
+mkdir -p "$out/nodes"
 start() {  # name, ros args...
   local name=$1; shift
   (run_exe "$name" --ros-args -p "config:=$out/params.yaml" "$@") >"$out/logs/$name.log" 2>&1 &
   pids+=($!)
   names+=("$name")
+  # for the monitor's process faults: the PID (rewritten on a restart) and the command line
+  echo $! >"$out/nodes/$name.pid"
+  if command -v ros2 >/dev/null 2>&1; then
+    printf '%s\0' ros2 run kite_gu "$name" --ros-args -p "config:=$out/params.yaml" "$@" >"$out/nodes/$name.argv"
+  else
+    printf '%s\0' "$prefix/lib/kite_gu/$name" --ros-args -p "config:=$out/params.yaml" "$@" >"$out/nodes/$name.argv"
+  fi
+}
+stop_restarted() {  # nodes the monitor restarted (not children of this shell)
+  local f pid
+  for f in "$out"/nodes/*.pid; do
+    [[ -f "$f" ]] || continue
+    pid=$(<"$f")
+    local i known=0
+    for i in "${pids[@]}"; do [[ "$i" == "$pid" ]] && known=1; done
+    [[ $known -eq 1 ]] && continue
+    if kill -0 "$pid" 2>/dev/null; then
+      kill -CONT "$pid" 2>/dev/null || true
+      kill -TERM "$pid" 2>/dev/null || true
+      for _ in $(seq 1 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+      kill -0 "$pid" 2>/dev/null && kill -KILL "$pid" 2>/dev/null
+    fi
+  done
 }
 stop_all() {
+  stop_restarted
   local i
   # stop in reverse start order, SIGTERM then SIGKILL (background jobs of a non-interactive
   # shell start with SIGINT ignored, so SIGINT would not reach them)
   for (( i=${#pids[@]}-1; i>=0; i-- )); do
     local pid=${pids[$i]}
     if kill -0 "$pid" 2>/dev/null; then
+      kill -CONT "$pid" 2>/dev/null || true  # a node a fault stopped must hear the TERM
       kill -TERM "$pid" 2>/dev/null || true
       for _ in $(seq 1 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
       if kill -0 "$pid" 2>/dev/null; then
@@ -129,14 +161,16 @@ start reeling_node -p use_sim_time:=true
 # the recorder must hear every output from the first one: wait until it has subscribed to the
 # topics of the nodes already up (the sim's own topics it finds as the sim starts)
 python -m kite_gu.apps.wait_graph /gu/steering_cmd=1 /gu/main_drum_cmd=1 /estimator/estimate=1 \
-  /estimator/wind=1 /controller/state=1 /reeling/state=1 /controller/phase=3 --timeout 60 \
+  /estimator/wind=1 /controller/state=1 /reeling/state=1 /controller/phase=3 \
+  /controller/reel_in_scale=2 --timeout 60 \
   || { stop_all; echo "full_cycle: the nodes did not come up; see $out/logs/" >&2; exit 1; }
 # sim_node waits for the command publishers and for the subscribers of its streams
 # (estimator, reeling, recorder) before the first step, so nothing is lost at the start.
 start sim_node -p sim.startup_subscribers:=3
 
 t0=$(date +%s.%N)
-mon_args=(--cycles "$cycles")
+mon_args=(--cycles "$cycles" --process-faults "$out/process_faults.txt" --nodes-dir "$out/nodes"
+          --logs-dir "$out/logs")
 [[ -n "$max_sim_time" ]] && mon_args+=(--max-sim-time "$max_sim_time")
 set +e
 python -m kite_gu.apps.monitor "${mon_args[@]}"
