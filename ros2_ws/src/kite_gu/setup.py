@@ -33,6 +33,7 @@ setup(
             "recorder_node = kite_gu.nodes.recorder_node:main",
             "replay_node = kite_gu.nodes.replay_node:main",
             "bag_metrics = kite_gu.apps.bag_metrics:main",
+            "analyze = kite_gu.apps.analyze:main",
         ],
     },
 )

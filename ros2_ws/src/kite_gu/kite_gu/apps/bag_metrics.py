@@ -16,80 +16,33 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from kite_gu import bag as kbag
-from kite_gu.core.control import PHASES
+from kite_gu.analysis.series import load_run
 from kite_gu.core.metrics import cycle_metrics, format_table
 from kite_gu.ros import interface as itf
 
 
-def _stamp(msg) -> int:
-    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-
-
 def read_run(path: str | Path) -> dict:
     """Series (numpy arrays joined on the stamps both truth and controller have) and the last
-    sim_node diagnostics of a bag."""
-    path = Path(path)
-    truth: dict[int, tuple] = {}
-    wind: dict[int, float] = {}
-    ctrl: dict[int, tuple] = {}
-    diag: dict[str, str] = {}
-    names_state = itf.SIM_STATE_NAMES
-    with kbag.open_bag(path) as reader:
-        have = {c.topic for c in reader.connections}
-        missing = [t for t in (itf.SIM_STATE, itf.CONTROLLER_STATE) if t not in have]
-        if missing:
-            raise KeyError(f"{path}: the bag has no {', '.join(missing)}")
-        wanted = [
-            c
-            for c in reader.connections
-            if c.topic in (itf.SIM_STATE, itf.SIM_WIND, itf.CONTROLLER_STATE, itf.DIAGNOSTICS)
-        ]
-        for conn, _, raw in reader.messages(connections=wanted):
-            msg = kbag.decode(reader, conn.msgtype, raw)
-            if conn.topic == itf.SIM_STATE:
-                if tuple(msg.name) != names_state:
-                    continue
-                p, v = msg.position, msg.velocity
-                truth[_stamp(msg)] = (p[0], p[1], p[2], p[5], p[7], v[3])
-            elif conn.topic == itf.SIM_WIND:
-                wind[_stamp(msg)] = math.atan2(msg.vector.y, msg.vector.x)
-            elif conn.topic == itf.CONTROLLER_STATE:
-                if tuple(msg.name) != itf.CONTROLLER_NAMES:
-                    continue
-                p = msg.position
-                ctrl[_stamp(msg)] = (int(p[11]), p[3])
-            else:
-                for st in msg.status:
-                    if st.name == "kite_gu/sim_node":
-                        diag = {kv.key: kv.value for kv in st.values}
-    stamps = sorted(set(truth) & set(ctrl))
-    t = np.array(stamps, dtype=float) * 1e-9
-    tr = np.array([truth[s] for s in stamps]).reshape(-1, 6)
-    ph = [PHASES[ctrl[s][0]] for s in stamps]
-    last_w = 0.0
-    phi_w = []
-    for s in stamps:
-        last_w = wind.get(s, last_w)
-        phi_w.append(last_w)
-    return {
-        "t": t,
-        "phase": np.array(ph, dtype=object),
-        "theta": tr[:, 0],
-        "phi": tr[:, 1],
-        "r": tr[:, 2],
-        "force": tr[:, 3],
-        "power": tr[:, 4],
-        "theta_ref": np.array([ctrl[s][1] for s in stamps]),
-        "phi_w": np.array(phi_w),
-        "diagnostics": diag,
-    }
+    sim_node diagnostics of a bag (read by :func:`kite_gu.analysis.series.load_run`, which the
+    ``analyze`` tool uses too).
+
+    Raises
+    ------
+    KeyError
+        the bag has no ``/sim/state`` or no ``/controller/state``
+    kite_gu.bag.BagError
+        not a bag, unreadable, or truncated (``python -m kite_gu.bag recover`` rebuilds it)
+    """
+    run = load_run(path, require=(itf.SIM_STATE, itf.CONTROLLER_STATE), allow_truncated=False)
+    s = run.series
+    out = {k: s[k] for k in ("t", "theta", "phi", "r", "force", "power", "theta_ref", "phi_w")}
+    out["phase"] = s["phase"]
+    out["diagnostics"] = run.diagnostics
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
