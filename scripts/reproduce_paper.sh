@@ -1,8 +1,12 @@
 #!/usr/bin/env bash
-# Reproduce the simulation results of the paper (sec:results) with the in-process closed loop:
-# writes DIR/claims.json, CSV and PNG files and prints the claims table.
-# Usage: scripts/reproduce_paper.sh --out DIR [--quick] [--jobs N]   (arguments go to
-# `python -m kite_gu.apps.reproduce`). Runs scripts/setup.sh first (quietly) if env.sh is missing.
+# Reproduce the simulation results of the paper (sec:results) with the in-process closed loop
+# (sweeps in parallel, progress bar with the time left on stderr), then one power cycle per
+# retraction controller through the node graph (scripts/full_cycle.sh, analysed from the bags):
+# writes DIR/report.md (every claim: the paper's value, the measured one, whether it holds),
+# DIR/claims.json, CSV and PNG files, DIR/graph_*/ and prints the claims table.
+# Usage: scripts/reproduce_paper.sh --out DIR [--quick] [--jobs N] [--no-graph]   (arguments go
+# to `python -m kite_gu.apps.reproduce --graph`). Runs scripts/setup.sh first (quietly) if
+# env.sh is missing.
 set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -18,4 +22,4 @@ if [[ ! -f "$REPO/env.sh" ]]; then
 fi
 # shellcheck disable=SC1091
 source "$REPO/env.sh"
-exec python -m kite_gu.apps.reproduce "$@"
+exec python -m kite_gu.apps.reproduce --graph --full-cycle "$REPO/scripts/full_cycle.sh" "$@"

@@ -16,9 +16,21 @@ files of the data behind each claim and PNG figures in the style of the paper's:
 4. Power cycles in turbulent wind over many seeds.
 5. Invalid settings refused with :class:`~kite_gu.core.errors.ConfigError`.
 
-Run as ``python -m kite_gu.apps.reproduce --out DIR [--quick] [--jobs N]`` or
-``scripts/reproduce_paper.sh --out DIR``. Exit code 0 whether or not the claims hold (they are
-results); non-zero only when something failed to run.
+With ``--graph`` (``scripts/reproduce_paper.sh`` sets it) also one power cycle per retraction
+controller through the node graph (``scripts/full_cycle.sh``: five processes over DDS, recorded
+to a bag), each analysed from its bag (:mod:`kite_gu.analysis`: ``DIR/graph_<controller>/``,
+the comparison in ``DIR/graph_compare/``), and the scenario's claims computed again from those
+runs (ids ``graph.*``).
+
+``DIR/report.md`` lists every claim: the paper's statement and value, the measured value, the
+criterion and whether it holds (a claim that does not hold is shown, with its reason when
+known), and embeds the figures. The runs go in parallel on ``--jobs`` processes, with a progress
+bar and an estimate of the time left on stderr.
+
+Run as ``python -m kite_gu.apps.reproduce --out DIR [--quick] [--jobs N] [--graph]`` or
+``scripts/reproduce_paper.sh --out DIR [--quick] [--jobs N] [--no-graph]``. Exit code 0 whether
+or not the claims hold (they are results); non-zero only when something failed to run
+(including a graph run that left no bag that can be analysed).
 """
 
 from __future__ import annotations
@@ -29,6 +41,9 @@ import csv
 import json
 import math
 import os
+import re
+import shutil
+import subprocess
 import sys
 import time
 import traceback
@@ -43,7 +58,7 @@ from kite_gu.core import control as ctl
 from kite_gu.core import laws, runner
 from kite_gu.core.equilibrium import max_reel_in_speed
 from kite_gu.core.errors import ConfigError
-from kite_gu.core.metrics import CycleMetrics
+from kite_gu.core.metrics import CycleMetrics, cycle_metrics
 from kite_gu.core.params import SystemParams, load_params, replace_path
 
 CONTROLLERS = ("elevation", "velocity_angle")
@@ -304,32 +319,34 @@ def make_tasks(plan: Plan) -> list[Task]:
 
 
 def run_tasks(tasks: list[Task], jobs: int, log: Callable[[str], None]) -> dict[tuple, dict]:
-    """Execute ``tasks`` on ``jobs`` processes (in this process if 1), logging progress."""
-    total_cost = sum(t.cost for t in tasks)
-    done_cost = 0.0
+    """Execute ``tasks`` on ``jobs`` processes (in this process if 1), with a progress bar on
+    stderr (:class:`kite_gu.analysis.progress.Progress`; the estimate of the time left weighs
+    each task by its expected simulated time ``Task.cost``). ``log`` is kept for messages."""
+    from kite_gu.analysis.progress import Progress
+
     results: dict[tuple, dict] = {}
-    t0 = time.perf_counter()
+    bar = Progress(sum(t.cost for t in tasks), len(tasks), prefix="[reproduce] ")
 
     def progress(task: Task, res: dict) -> None:
-        nonlocal done_cost
-        done_cost += task.cost
         results[task.key] = res
-        elapsed = time.perf_counter() - t0
-        left = elapsed * (total_cost - done_cost) / done_cost if done_cost > 0 else math.nan
         status = "ERROR" if "error" in res else res.get("ended", "ok")
-        log(
-            f"{len(results)}/{len(tasks)} done, elapsed {elapsed:.0f} s, "
-            f"~{left:.0f} s left  ({task.label()}: {status}, {res['wall']:.1f} s)"
-        )
+        bar.advance(task.cost, f"{task.label()}: {status}, {res['wall']:.1f} s")
 
     if jobs <= 1:
         for task in tasks:
             progress(task, execute(task))
+        bar.close()
         return results
     with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = {pool.submit(execute, task): task for task in tasks}
-        for fut in cf.as_completed(futures):
-            progress(futures[fut], fut.result())
+        pending = set(futures)
+        while pending:
+            finished, pending = cf.wait(pending, timeout=1.0, return_when=cf.FIRST_COMPLETED)
+            for fut in finished:
+                progress(futures[fut], fut.result())
+            if not finished:
+                bar.refresh()
+    bar.close()
     return results
 
 
@@ -1305,6 +1322,161 @@ def write_outputs(out: Path, results: dict, plan: Plan) -> tuple[list[dict], lis
     return claims, files
 
 
+# --------------------------------------------------------------------------------------------
+# Through the node graph (scripts/full_cycle.sh), analysed from the bag
+# --------------------------------------------------------------------------------------------
+
+GRAPH_CYCLES = 1
+GRAPH_FIGURES = ("path.png", "angles.png", "gamma.png", "force_model.png")
+_MONITOR = re.compile(r"\[monitor\] t =\s*([0-9.]+) s.*?([0-9.]+)x real time")
+
+
+def find_full_cycle() -> Path | None:
+    """``scripts/full_cycle.sh`` of the source tree this module comes from, if any."""
+    for parent in Path(__file__).resolve().parents:
+        cand = parent / "scripts" / "full_cycle.sh"
+        if cand.is_file():
+            return cand
+    return None
+
+
+def run_graph(out: Path, controller: str, script: Path, expected_s: float, bar) -> dict:
+    """Fly :data:`GRAPH_CYCLES` cycle(s) with ``controller`` through the node graph
+    (``script`` = ``scripts/full_cycle.sh``) into ``out/graph_<controller>/`` (replaced if it
+    exists), then analyse the bag (:mod:`kite_gu.analysis`) into its ``analysis/``.
+
+    ``bar`` (:class:`~kite_gu.analysis.progress.Progress` in sim seconds) follows the monitor's
+    sim time; ``expected_s`` is the sim time the run is expected to take. Returns
+    ``exit_code``, ``wall_s``, ``dir``, ``log``, and after a successful analysis ``cycles``,
+    ``series`` (for :func:`scenario_claims`), ``metrics`` (``full_cycle``'s metrics.json),
+    ``report``, ``analysis_dir``, ``figures``, ``unavailable``; else ``error``.
+    """
+    from kite_gu.analysis import report as areport
+    from kite_gu.analysis.series import load_run
+
+    d = out / f"graph_{controller}"
+    if d.exists():
+        shutil.rmtree(d)
+    d.mkdir(parents=True)
+    log_path = d / "full_cycle.log"
+    cmd = ["bash", str(script), "--cycles", str(GRAPH_CYCLES), "--out", str(d)]
+    cmd += ["--retraction", controller.replace("_", "-")]
+    start_cost = bar.done_cost
+    t0 = time.perf_counter()
+    with (
+        log_path.open("w") as log,
+        subprocess.Popen(
+            cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1
+        ) as proc,
+    ):
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            log.write(line)
+            m = _MONITOR.search(line)
+            if m:
+                sim_t = min(float(m.group(1)), expected_s)
+                bar.set(start_cost + sim_t, f"{controller}: t = {float(m.group(1)):.0f} s sim")
+        code = proc.wait()
+    bar.set(start_cost + expected_s, f"{controller}: full_cycle.sh exit {code}")
+    res: dict = {
+        "exit_code": code,
+        "wall_s": time.perf_counter() - t0,
+        "dir": str(d.relative_to(out)),
+        "log": str(log_path.relative_to(out)),
+        "cycles": [],
+    }
+    bag = d / "bag"
+    if not bag.exists():
+        res["error"] = f"full_cycle.sh exit {code} left no bag (see {res['log']})"
+        return res
+    try:
+        run = load_run(bag)
+    except Exception as exc:  # noqa: BLE001 - reported in the report, not fatal
+        res["error"] = f"the bag cannot be analysed: {exc}"
+        return res
+    adir = d / "analysis"
+    areport.analyse_to(adir, run)
+    mfile = d / "metrics.json"
+    res.update(graph_result(run))
+    res.update(
+        metrics=json.loads(mfile.read_text()) if mfile.is_file() else {},
+        report=str((adir / "report.md").relative_to(out)),
+        analysis_dir=str(adir.relative_to(out)),
+        figures=[f for f in GRAPH_FIGURES if (adir / f).is_file()],
+        unavailable=run.unavailable,
+    )
+    return res
+
+
+def graph_result(run) -> dict:
+    """What :func:`scenario_claims` needs of a run (``cycles``, ``series``, ``ended``,
+    ``t_end``, ``side``), from a bag's :class:`~kite_gu.analysis.series.Run`, and ``run``.
+
+    The graph records on after ``done`` until its nodes are stopped: the series is cut after
+    its first ``done`` sample, where the in-process loop stops, and the cycles are computed
+    again on it (:func:`~kite_gu.core.metrics.cycle_metrics`), so both are measured alike.
+    """
+    s = run.series
+    done = np.flatnonzero(s["phase"] == ctl.DONE)
+    k = int(done[0]) + 1 if done.size else s["t"].size
+    s = {name: v[:k] for name, v in s.items()}
+    cycles = cycle_metrics(
+        *(s[n] for n in ("t", "phase", "theta", "phi", "r", "force", "power", "theta_ref")),
+        s["phi_w"],
+    )
+    return {
+        "cycles": cycles,
+        "series": {"t": s["t"], "phase": s["phase_code"], "phi": s["phi"], "phi_w": s["phi_w"]},
+        "ended": "cycles" if done.size else "incomplete",
+        "t_end": float(s["t"][-1]) if s["t"].size else 0.0,
+        "side": {"left": 1.0, "right": -1.0}.get(run.params.control.retraction.side, math.nan),
+        "run": run,
+    }
+
+
+def graph_claims(graph: dict) -> list[dict]:
+    """The scenario's claims (:func:`scenario_claims`) computed from the graph runs, with ids
+    ``graph.*`` instead of ``scenario.*``."""
+    results = {("scenario", c): g for c, g in graph.items()}
+    plan = Plan(GRAPH_CYCLES, (), (), (), GRAPH_CYCLES)
+    out = []
+    for c in scenario_claims(results, plan):
+        c = dict(c)
+        c["id"] = "graph." + c["id"].split(".", 1)[1]
+        c["statement"] += " [through the node graph]"
+        out.append(c)
+    return out
+
+
+def fly_graph(out: Path, script: Path, results: dict, log: Callable[[str], None]) -> dict:
+    """Both controllers through the node graph, one after the other (each run is five
+    processes; running them beside each other or beside the sweeps would only slow the
+    lockstep down), and their comparison (``out/graph_compare/compare.md``)."""
+    from kite_gu.analysis import report as areport
+    from kite_gu.analysis.progress import Progress
+
+    expected = {}
+    for c in CONTROLLERS:
+        cyc = results[("scenario", c)]["cycles"]
+        expected[c] = cyc[0].end + 5.0 if cyc else 200.0
+    log(f"node graph: {GRAPH_CYCLES} cycle per controller with {script}")
+    bar = Progress(sum(expected.values()), len(CONTROLLERS), prefix="[reproduce] graph ")
+    graph = {}
+    for c in CONTROLLERS:
+        graph[c] = run_graph(out, c, script, expected[c], bar)
+        bar.done += 1
+        if "error" in graph[c]:
+            log(f"graph run {c}: {graph[c]['error']}")
+    bar.close()
+    ok = [g for g in graph.values() if "run" in g]
+    if len(ok) == 2:
+        base = out / "graph_compare"
+        base.mkdir(exist_ok=True)
+        dirs = [os.path.relpath(out / g["analysis_dir"], base) for g in ok]
+        areport.write_compare(base, [g["run"] for g in ok], dirs)
+    return graph
+
+
 def format_claims(claims: list[dict]) -> str:
     """Fixed-width table: id, holds, short measured summary."""
     w = max(len(c["id"]) for c in claims)
@@ -1323,7 +1495,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="reproduce",
         description="Reproduce the simulation results of Zgraggen, Fagiano, Morari (sec:results) "
-        "with the in-process closed loop; writes claims.json, CSV and PNG files.",
+        "with the in-process closed loop (and with --graph through the node graph); writes "
+        "report.md, claims.json, CSV and PNG files.",
     )
     ap.add_argument("--out", required=True, type=Path, help="output directory (created)")
     ap.add_argument(
@@ -1337,7 +1510,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=os.cpu_count() or 1,
         help="worker processes (default: os.cpu_count())",
     )
+    ap.add_argument(
+        "--graph",
+        action="store_true",
+        help="also fly one cycle per controller through the node graph (scripts/full_cycle.sh) "
+        "and analyse the bags (scripts/reproduce_paper.sh sets it)",
+    )
+    ap.add_argument("--no-graph", action="store_true", help="do not (overrides --graph)")
+    ap.add_argument(
+        "--full-cycle",
+        type=Path,
+        help="scripts/full_cycle.sh to use for --graph (default: the one of the source tree)",
+    )
     args = ap.parse_args(argv)
+    graph_script = None
+    if args.graph and not args.no_graph:
+        graph_script = args.full_cycle or find_full_cycle()
+        if graph_script is None or not Path(graph_script).is_file():
+            ap.error(f"--graph: no scripts/full_cycle.sh (got {graph_script}); pass --full-cycle")
     if args.jobs < 1:
         ap.error(f"--jobs must be >= 1, got {args.jobs}")
     t0 = time.perf_counter()
@@ -1357,24 +1547,42 @@ def main(argv: Sequence[str] | None = None) -> int:
             log(f"error in {k}:\n{e}")
         log(f"{len(errors)} run(s) failed; no claims written")
         return 1
+    graph = fly_graph(out, Path(graph_script), results, log) if graph_script else {}
     claims, files = write_outputs(out, results, plan)
     missing = set(CLAIM_IDS) - {c["id"] for c in claims}
     if missing:
         raise RuntimeError(f"claims not computed: {sorted(missing)}")
+    analysed = {c: g for c, g in graph.items() if "run" in g}
+    if len(analysed) == len(CONTROLLERS):
+        claims += graph_claims(analysed)
     meta = {
         "mode": "quick" if args.quick else "full",
         "plan": plan.__dict__,
         "turbulence_intensity": TURBULENCE_INTENSITY,
         "files": files,
+        "runs": len(tasks),
+        "jobs": args.jobs,
         "wall_time_s": time.perf_counter() - t0,
         "run_wall_time_s": {" ".join(map(str, k)): r["wall"] for k, r in results.items()},
+        "graph": {
+            c: {k: v for k, v in g.items() if k not in ("run", "series", "cycles")}
+            for c, g in graph.items()
+        },
     }
     (out / "claims.json").write_text(json.dumps(_json_safe(claims), indent=2) + "\n")
     (out / "run_info.json").write_text(json.dumps(_json_safe(meta), indent=2) + "\n")
+    from kite_gu.analysis.claims_report import write_claims_report
+
+    first = {c: (results[("scenario", c)]["cycles"] or [None])[0] for c in CONTROLLERS}
+    report_path = write_claims_report(out, claims, files, meta, graph or None, first)
     print(format_claims(claims))
-    print(f"outputs in {out}: claims.json, run_info.json and {len(files)} CSV/PNG files")
+    print(
+        f"outputs in {out}: {report_path.name}, claims.json, run_info.json and {len(files)} "
+        "CSV/PNG files"
+        + (f"; node-graph runs in graph_*/ ({len(analysed)} analysed)" if graph else "")
+    )
     print(f"total wall time {time.perf_counter() - t0:.1f} s")
-    return 0
+    return 0 if len(analysed) == len(graph) else 1
 
 
 if __name__ == "__main__":
