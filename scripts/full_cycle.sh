@@ -5,7 +5,7 @@
 #   scripts/full_cycle.sh [--retraction elevation|velocity-angle] [--cycles N] [--wind-speed V]
 #       [--wind-direction RAD] [--reel-in-speed V] [--turbulence I] [--seed S]
 #       [--side left|right] [--realtime] [--params FILE] [--out DIR] [--max-sim-time S]
-#       [--compression none|zstd] [--fault SPEC ...] [--set KEY=VALUE ...]
+#       [--compression none|zstd] [--fault SPEC ...] [--compose] [--set KEY=VALUE ...]
 #
 # --fault injects a fault (repeatable; syntax and designed reactions in docs/faults.md), e.g.
 # dropout:line_angles@60+5, gust@60+5=0.5, stuck:steering@70+3, kill:controller_node@60.
@@ -16,11 +16,11 @@ set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
-usage() { sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,18p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "full_cycle: error: $*" >&2; exit 2; }
 
 retraction=elevation cycles=3 wind_speed="" wind_direction="" reel_in="" turbulence=""
-seed="" side="" realtime=0 params="" out="" max_sim_time="" compression=none
+seed="" side="" realtime=0 params="" out="" max_sim_time="" compression=none compose=0
 sets=()
 faults=()
 while [[ $# -gt 0 ]]; do
@@ -40,6 +40,7 @@ while [[ $# -gt 0 ]]; do
     --out) out=${2:?--out needs a directory}; shift 2 ;;
     --max-sim-time) max_sim_time=${2:?--max-sim-time needs seconds}; shift 2 ;;
     --compression) case "${2:-}" in none|zstd) compression=$2 ;; *) die "--compression: expected none or zstd, got '${2:-}'" ;; esac; shift 2 ;;
+    --compose) compose=1; shift ;;
     --fault) faults+=("${2:?--fault needs a SPEC (docs/faults.md)}"); shift 2 ;;
     --set) sets+=("${2:?--set needs KEY=VALUE}"); shift 2 ;;
     -h|--help) usage; exit 0 ;;
@@ -155,9 +156,17 @@ stop_all() {
 trap 'stop_all; exit 130' INT TERM
 
 start recorder_node -p "output:=$out/bag" -p "compression:=$compression"
-start estimator_node -p use_sim_time:=true
-start controller_node -p use_sim_time:=true
-start reeling_node -p use_sim_time:=true
+if [[ $compose -eq 1 ]]; then
+  [[ -s "$out/process_faults.txt" ]] && die "--compose: process faults need the nodes as separate processes"
+  (exec python -m kite_gu.apps.container --nodes estimator_node,controller_node,reeling_node \
+    --ros-args -p "config:=$out/params.yaml" -p use_sim_time:=true) >"$out/logs/container.log" 2>&1 &
+  pids+=($!)
+  names+=(container)
+else
+  start estimator_node -p use_sim_time:=true
+  start controller_node -p use_sim_time:=true
+  start reeling_node -p use_sim_time:=true
+fi
 # the recorder must hear every output from the first one: wait until it has subscribed to the
 # topics of the nodes already up (the sim's own topics it finds as the sim starts)
 python -m kite_gu.apps.wait_graph /gu/steering_cmd=1 /gu/main_drum_cmd=1 /estimator/estimate=1 \
