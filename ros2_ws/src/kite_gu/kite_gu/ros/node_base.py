@@ -40,12 +40,9 @@ from kite_gu.core.params import SystemParams, load_params, replace_path, to_mapp
 
 from . import interface as itf
 
-_OK, _WARN, _ERROR, _STALE = (
-    DiagnosticStatus.OK,
-    DiagnosticStatus.WARN,
-    DiagnosticStatus.ERROR,
-    DiagnosticStatus.STALE,
-)
+# Levels as ints inside the nodes (0 OK, 1 WARN, 2 ERROR, 3 STALE); DiagnosticStatus.level is
+# a byte on the wire and an int given to it is not converted, so _publish_diagnostics does.
+_OK, _WARN, _ERROR, _STALE = 0, 1, 2, 3
 
 
 def default_config_path() -> str:
@@ -198,7 +195,7 @@ class KiteNode(Node):
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         st = DiagnosticStatus(
-            level=self.diag_level,
+            level=_level_byte(self.diag_level),
             name=f"kite_gu/{self.get_name()}",
             message=self.diag_message,
             hardware_id="kite_gu",
@@ -270,6 +267,14 @@ class KiteNode(Node):
 
     def on_callback_error(self, exc: Exception) -> None:
         """Publish a safe command (subclasses)."""
+
+
+def _level_byte(level: int | bytes) -> bytes:
+    """A diagnostic level as the byte DiagnosticStatus carries (an int is not converted by
+    the message: DiagnosticStatus(level=1) serializes a garbage byte)."""
+    if isinstance(level, bytes):
+        return level
+    return bytes([int(level)])
 
 
 def _fmt(v: Any) -> str:
