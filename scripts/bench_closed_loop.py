@@ -4,7 +4,8 @@
 Single run: simulator + estimator + supervisor + reeling + recording at 100 Hz on one core,
 each retraction controller, the elevation design (equilibrium solves) done once beforehand and
 reported separately. Batch: the same run in ``--jobs`` processes at once (scenario-seconds per
-wall second over all of them). Also a per-component split of one control period.
+wall second over all of them). Each also per second of process CPU time, which varies less with
+other load on the machine than wall time. Also a per-component split of one control period.
 
     python scripts/bench_closed_loop.py [--duration 300] [--jobs 2]
 """
@@ -24,14 +25,15 @@ from kite_gu.core.reeling import Reeling
 from kite_gu.core.simulator import Commands, Simulator
 
 
-def _one(args: tuple[str, float, int]) -> tuple[float, float]:
+def _one(args: tuple[str, float, int]) -> tuple[float, float, float]:
+    """Sim seconds, wall seconds and process CPU seconds of one run."""
     controller, duration, seed = args
     p = replace_path(SystemParams(), "control.retraction.controller", controller)
     p = replace_path(p, "control.supervisor.cycles", 0)  # fly for the whole duration
     design = ctl.design_elevation(p)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     res = runner.run(p, duration=duration, seed=seed, design=design)
-    return res.t_end, time.perf_counter() - t0
+    return res.t_end, time.perf_counter() - t0, time.process_time() - c0
 
 
 def components(n: int = 5000) -> dict[str, float]:
@@ -68,10 +70,16 @@ def main() -> None:
     t0 = time.perf_counter()
     ctl.design_elevation(SystemParams())
     print(f"elevation design (5 equilibrium solves): {time.perf_counter() - t0:.3f} s")
-    print(f"{'case':<28}{'runs':>5}{'sim s':>9}{'wall s':>9}{'x real time':>13}")
+    print(
+        f"{'case':<28}{'runs':>5}{'sim s':>9}{'wall s':>9}{'x real time':>13}"
+        f"{'CPU s':>9}{'x per CPU s':>13}"
+    )
     for controller in ("elevation", "velocity_angle"):
-        sim_s, wall = _one((controller, args.duration, 0))
-        print(f"{'single ' + controller:<28}{1:>5}{sim_s:>9.0f}{wall:>9.2f}{sim_s / wall:>13.0f}")
+        sim_s, wall, cpu = _one((controller, args.duration, 0))
+        print(
+            f"{'single ' + controller:<28}{1:>5}{sim_s:>9.0f}{wall:>9.2f}{sim_s / wall:>13.0f}"
+            f"{cpu:>9.2f}{sim_s / cpu:>13.0f}"
+        )
     jobs = [
         ("elevation" if i % 2 == 0 else "velocity_angle", args.duration, i)
         for i in range(2 * args.jobs)
@@ -81,9 +89,10 @@ def main() -> None:
         results = list(pool.map(_one, jobs))
     wall = time.perf_counter() - t0
     sim_s = sum(r[0] for r in results)
+    cpu = sum(r[2] for r in results)
     print(
         f"{f'batch, {args.jobs} processes':<28}{len(jobs):>5}{sim_s:>9.0f}{wall:>9.2f}"
-        f"{sim_s / wall:>13.0f}"
+        f"{sim_s / wall:>13.0f}{cpu:>9.2f}{sim_s / cpu:>13.0f}"
     )
     parts = components()
     total = sum(parts.values())

@@ -37,6 +37,7 @@ from .equilibrium import NoEquilibrium, steering_for_elevation
 from .errors import ConfigError
 from .estimator import Estimate
 from .params import ControlParams, RetractionParams, SystemParams
+from .records import builder
 
 _TWO_PI = 2.0 * math.pi
 _HALF_PI = 0.5 * math.pi
@@ -256,6 +257,9 @@ class ControlOutput:
     """fraction of the set reel-in speed the reeling may use (< 1 while the wing overflies)"""
 
 
+_make_output = builder(ControlOutput)  # ControlOutput(...), all fields, faster (see records)
+
+
 class Supervisor:
     """Phase machine and steering controllers; see the module docstring.
 
@@ -389,7 +393,7 @@ class Supervisor:
 
     # ----------------------------------------------------------------------------------------
     def _out(self, t, mode, delta, gamma_ref, error, target_phi, target_theta, ff):
-        out = ControlOutput(
+        out = _make_output(
             t,
             self.phase,
             mode,

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 from .control import DONE, RETRACTION, SAFE, TRACTION, TRANSITION
 from .params import SystemParams
+from .records import builder
 
 
 @dataclass
@@ -64,6 +65,9 @@ class ReelingOutput:
     mode: str
     speed_ref: float
     torque_unlimited: float
+
+
+_make_output = builder(ReelingOutput)  # ReelingOutput(...), faster (see records)
 
 
 class Reeling:
@@ -129,6 +133,6 @@ class Reeling:
 
     def _out(self, t: float, torque: float, mode: str, speed_ref: float, raw: float):
         self.torque = torque
-        out = ReelingOutput(t, torque, mode, speed_ref, raw)
+        out = _make_output(t, torque, mode, speed_ref, raw)
         self.last = out
         return out

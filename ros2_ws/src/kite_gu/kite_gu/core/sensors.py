@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .params import SensorParams
+from .records import builder
 
 _EPS_T = 1e-9
 _BLOCK = 4096  # standard normals drawn at a time per sensor stream
@@ -104,16 +105,17 @@ class _Channel:
         self._rows: list[list[float]] = []
         self._i = 0
 
-    def due(self, t: float) -> bool:
-        """Whether a sample is due at ``t``; if so, the schedule moves past ``t``."""
-        if t + _EPS_T < self.next:
-            return False
-        while self.next <= t + _EPS_T:
-            self.next += self.period
-        return True
-
-    def noise(self) -> list[float]:
-        """Noise of the next sample: one value per component (as Python floats)."""
+    def take(self, t: float) -> list[float] | None:
+        """The noise of the sample due at ``t`` (one value per component, as Python floats),
+        or ``None`` if none is due; a due sample moves the schedule past ``t``."""
+        te = t + _EPS_T
+        nxt = self.next
+        if te < nxt:
+            return None
+        period = self.period
+        while nxt <= te:
+            nxt += period
+        self.next = nxt
         i = self._i
         if i == len(self._rows):
             z = self._rng.standard_normal((self._block, len(self._scales)))
@@ -166,36 +168,39 @@ class SensorSuite:
         """
         p = self.params
         la = dr = lc = an = None
-        ch = self._line_angle
-        if ch.due(t):
-            n = ch.noise()
+        n = self._line_angle.take(t)
+        if n is not None:
             a = p.line_angle
-            la = LineAngleSample(t, phi + a.bias_phi + n[0], theta + a.bias_theta + n[1])
-        ch = self._encoders
-        if ch.due(t):
-            n = ch.noise()
+            la = _make_line_angles(t, phi + a.bias_phi + n[0], theta + a.bias_theta + n[1])
+        n = self._encoders.take(t)
+        if n is not None:
             b = p.encoders.length_bias
-            dr = DrumSample(
+            dr = _make_drums(
                 t,
                 (lengths[0] + b + n[0], lengths[1] + b + n[1], lengths[2] + b + n[2]),
                 (speeds[0] + n[3], speeds[1] + n[4], speeds[2] + n[5]),
             )
-        ch = self._load_cell
-        if ch.due(t):
-            lc = LoadCellSample(t, main_force + p.load_cell.bias + ch.noise()[0])
-        ch = self._anemometer
-        if ch.due(t):
-            n = ch.noise()
+        n = self._load_cell.take(t)
+        if n is not None:
+            lc = _make_load_cell(t, main_force + p.load_cell.bias + n[0])
+        n = self._anemometer.take(t)
+        if n is not None:
             a = p.anemometer
             wx, wy = wind_ground[0], wind_ground[1]
-            an = AnemometerSample(
+            an = _make_anemometer(
                 t,
                 max(0.0, math.hypot(wx, wy) + a.speed_bias + n[0]),
                 math.remainder(math.atan2(wy, wx) + a.direction_bias + n[1], 2.0 * math.pi),
             )
         if la is None and dr is None and lc is None and an is None:
             return _NOTHING
-        return Measurements(la, dr, lc, an)
+        return _make_measurements(la, dr, lc, an)
 
 
 _NOTHING = Measurements()
+# Positional constructors without the cost of a frozen dataclass's __init__ (see records).
+_make_line_angles = builder(LineAngleSample)
+_make_drums = builder(DrumSample)
+_make_load_cell = builder(LoadCellSample)
+_make_anemometer = builder(AnemometerSample)
+_make_measurements = builder(Measurements)

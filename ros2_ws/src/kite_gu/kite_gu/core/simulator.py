@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from operator import itemgetter
 
 import numpy as np
 
 from . import model as m
 from .errors import SimulationEnded
 from .params import InitialState, SystemParams
+from .records import builder
 from .sensors import Measurements, SensorSuite
 from .wind import WindField
 
@@ -77,6 +79,26 @@ class Truth:
     steering_powers: tuple[float, float]
 
 
+_make_truth = builder(Truth)
+_aux_fields = itemgetter(
+    m.A_FC,
+    m.A_TAUT,
+    m.A_TM,
+    m.A_ALPHA,
+    m.A_CL,
+    m.A_CDEQ,
+    m.A_WA,
+    m.A_PSI,
+    m.A_WX,
+    m.A_WY,
+    m.A_WZ,
+    m.A_STL,
+    m.A_STR,
+    m.A_SPL,
+    m.A_SPR,
+)
+
+
 def state_from_initial(init: InitialState) -> np.ndarray:
     """Plant state vector of an :class:`InitialState` (line taut: ``l = r``)."""
     x = np.zeros(m.N_STATE)
@@ -100,6 +122,13 @@ class Simulator:
     def __init__(self, params: SystemParams | None = None, seed: int | None = None):
         self.params = params or SystemParams()
         self.packed = m.pack(self.params)
+        p = self.params
+        # Constants of step(), _truth() and _measure(), looked up once.
+        self._limits = (p.sim.min_tether_length, p.sim.max_elevation)
+        self._k_delta = p.actuator.k_delta
+        self._z_an = p.sensors.anemometer.height
+        self._frac = p.steering_drums.tension_fraction
+        self._main_frac = 1.0 - 2.0 * p.steering_drums.tension_fraction
         self._seed = self.params.sim.seed if seed is None else seed
         self._aux = np.zeros(m.N_AUX)
         self._dt_cache = (math.nan, 1, math.nan)  # (dt, n, h) of the last step
@@ -160,7 +189,8 @@ class Simulator:
         """Advance by ``dt`` [s] with ``cmd`` held; return the truth and the new samples."""
         if self.ended is not None:
             raise SimulationEnded(self.ended, self.t)
-        if not (math.isfinite(cmd.delta_ref) and math.isfinite(cmd.motor_torque)):
+        delta_ref, torque = cmd.delta_ref, cmd.motor_torque
+        if not (math.isfinite(delta_ref) and math.isfinite(torque)):
             raise ValueError(f"commands must be finite, got {cmd!r}")
         last_dt, n, h = self._dt_cache
         if dt != last_dt:
@@ -168,21 +198,9 @@ class Simulator:
             self._dt_cache = (dt, n, h)
         w = self.wind.advance(self.t, dt)
         p, ta, tcl, tcd = self.packed
-        sim = self.params.sim
+        min_r, max_theta = self._limits
         code = m.step(
-            self.x,
-            cmd.delta_ref,
-            cmd.motor_torque,
-            w,
-            p,
-            ta,
-            tcl,
-            tcd,
-            h,
-            n,
-            sim.min_tether_length,
-            sim.max_elevation,
-            self._aux,
+            self.x, delta_ref, torque, w, p, ta, tcl, tcd, h, n, min_r, max_theta, self._aux
         )
         if code != m.OK:
             # The state is the last valid one, at the end of the last completed substep.
@@ -191,71 +209,73 @@ class Simulator:
             self.truth = self._truth()
             raise SimulationEnded(self.ended, self.t + h)
         self.t += dt
-        self.truth = self._truth()
-        return self.truth, self._measure()
+        self.truth = tr = self._truth()
+        return tr, self._measure()
 
     # ----------------------------------------------------------------------------- outputs
     def _truth(self) -> Truth:
         # Python floats from one tolist() each: indexing the arrays element by element and
         # computing with NumPy scalars costs more than the rest of this method.
         th, ph, r, thd, phd, rd, ll, ld, dm, dmd = self.x.tolist()
-        a = self._aux.tolist()
+        f_c, taut, t_m, alpha, c_l, c_deq, w_a, psi, wx, wy, wz, t_l, t_r, p_l, p_r = _aux_fields(
+            self._aux.tolist()
+        )
         st, ct = math.sin(th), math.cos(th)
         sp, cp = math.sin(ph), math.cos(ph)
-        k_delta = self.params.actuator.k_delta
+        k_delta = self._k_delta
         delta = k_delta * dm
-        z_an = self.params.sensors.anemometer.height
-        frac = self.params.steering_drums.tension_fraction
         # Velocity in G: A_LG^T (r theta_dot, r cos(theta) phi_dot, -r_dot) (eqn:A_LG,
         # eqn:L_Vp), as frames.to_ground but without a call into compiled code.
         vn, ve, vd = r * thd, r * ct * phd, -rd
-        return Truth(
-            t=self.t,
-            theta=th,
-            phi=ph,
-            r=r,
-            theta_dot=thd,
-            phi_dot=phd,
-            r_dot=rd,
-            line_released=ll,
-            reel_speed=ld,
-            delta=delta,
-            delta_dot=k_delta * dmd,
-            line_force=a[m.A_FC],
-            motor_torque=a[m.A_TM],
-            taut=bool(a[m.A_TAUT]),
-            position=(r * cp * ct, r * sp * ct, r * st),
-            velocity=(
+        # Positional, in field order (see Truth); _make_truth is Truth(...) without the cost
+        # of a frozen dataclass's __init__ (kite_gu.core.records).
+        return _make_truth(
+            self.t,
+            th,
+            ph,
+            r,
+            thd,
+            phd,
+            rd,
+            ll,
+            ld,
+            delta,
+            k_delta * dmd,
+            f_c,
+            t_m,
+            bool(taut),
+            (r * cp * ct, r * sp * ct, r * st),
+            (
                 -cp * st * vn - sp * ve - cp * ct * vd,
                 -sp * st * vn + cp * ve - sp * ct * vd,
                 ct * vn - st * vd,
             ),
-            wind_at_kite=(a[m.A_WX], a[m.A_WY], a[m.A_WZ]),
-            wind_at_anemometer=m.wind_at(z_an, self.wind.vector),
-            alpha=a[m.A_ALPHA],
-            c_l=a[m.A_CL],
-            c_d_eq=a[m.A_CDEQ],
-            apparent_wind=a[m.A_WA],
-            psi=a[m.A_PSI],
+            (wx, wy, wz),
+            m.wind_at(self._z_an, self.wind.vector),
+            alpha,
+            c_l,
+            c_deq,
+            w_a,
+            psi,
             # delta > 0 is a shorter left line (paper, sec:SystemDescription).
-            steering_lengths=(ll - 0.5 * delta, ll + 0.5 * delta),
-            steering_tension=frac * a[m.A_FC],
-            steering_torques=(a[m.A_STL], a[m.A_STR]),
-            steering_powers=(a[m.A_SPL], a[m.A_SPR]),
+            (ll - 0.5 * delta, ll + 0.5 * delta),
+            self._frac * f_c,
+            (t_l, t_r),
+            (p_l, p_r),
         )
 
     def _measure(self) -> Measurements:
         tr = self.truth
         left, right = tr.steering_lengths
+        ld = tr.reel_speed
         dd = 0.5 * tr.delta_dot
-        main_force = (1.0 - 2.0 * self.params.steering_drums.tension_fraction) * tr.line_force
         return self.sensors.sample(
             self.t,
             tr.phi,
             tr.theta,
             (tr.line_released, left, right),
-            (tr.reel_speed, tr.reel_speed - dd, tr.reel_speed + dd),
-            main_force,
+            (ld, ld - dd, ld + dd),
+            self._main_frac * tr.line_force,
             tr.wind_at_anemometer,
         )
 

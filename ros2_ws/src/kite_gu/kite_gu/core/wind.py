@@ -53,6 +53,9 @@ def _ramp(t: float, t0: float, rise: float, hold: float) -> float:
 class WindField:
     """Time-varying wind; deterministic for a given seed.
 
+    ``vector`` (layout ``model.W_*``) is the field's own: read it, do not write it (:meth:`advance`
+    rewrites only the entries that can have changed).
+
     Parameters
     ----------
     params : WindParams
@@ -63,16 +66,34 @@ class WindField:
     def __init__(self, params: WindParams, rng: np.random.Generator):
         self.params = params
         self._rng = rng
-        self._turb = np.zeros(3)
-        self._sigma = params.turbulence_intensity * np.array(
-            [1.0, 1.0, params.vertical_turbulence_ratio]
-        )
+        i = params.turbulence_intensity
+        self._sigma = (i * 1.0, i * 1.0, i * params.vertical_turbulence_ratio)
+        # Standard normals drawn in blocks and handed out three at a time: a Generator gives
+        # the same numbers in the same order either way (as the sensors' _Channel).
+        self._normals: list[float] = []
+        self._k = 0
+        self._decay = (math.nan, math.nan, math.nan)  # (dt, a, sqrt(1 - a^2)) of the last step
+        self._turbulent = params.turbulence_intensity > 0.0
+        # Without gusts and direction changes only the turbulence entries of the vector move.
+        self._steady = not params.gusts and not params.direction_changes
         self.vector = np.zeros(N_WIND)
         self.reset()
 
+    def _normal3(self) -> tuple[float, float, float]:
+        """The stream's next three standard normals."""
+        k = self._k
+        if k == len(self._normals):
+            self._normals = self._rng.standard_normal(3 * 256).tolist()
+            k = 0
+        self._k = k + 3
+        z = self._normals
+        return z[k], z[k + 1], z[k + 2]
+
     def reset(self) -> None:
         # Start the turbulence in its stationary distribution (no warm-up transient).
-        self._turb = self._sigma * self._rng.standard_normal(3)
+        s0, s1, s2 = self._sigma
+        n0, n1, n2 = self._normal3()
+        self._turb = (s0 * n0, s1 * n1, s2 * n2)
         self._fill(0.0)
 
     def gain_and_direction(self, t: float) -> tuple[float, float]:
@@ -103,11 +124,23 @@ class WindField:
     def advance(self, t: float, dt: float) -> np.ndarray:
         """Advance the turbulence from ``t`` to ``t + dt`` and return the wind vector for the
         interval (held constant over it)."""
-        if self.params.turbulence_intensity > 0.0 and dt > 0.0:
-            a = math.exp(-dt / self.params.turbulence_time_constant)
-            noise = self._rng.standard_normal(3)
-            self._turb = a * self._turb + self._sigma * math.sqrt(1.0 - a * a) * noise
-        self._fill(t + dt)
+        turbulent = self._turbulent and dt > 0.0
+        if turbulent:
+            last_dt, a, b = self._decay
+            if dt != last_dt:
+                a = math.exp(-dt / self.params.turbulence_time_constant)
+                b = math.sqrt(1.0 - a * a)
+                self._decay = (dt, a, b)
+            s0, s1, s2 = self._sigma
+            n0, n1, n2 = self._normal3()
+            u, v, w = self._turb
+            # a turb + (sigma sqrt(1 - a^2)) noise, component by component
+            self._turb = (a * u + s0 * b * n0, a * v + s1 * b * n1, a * w + s2 * b * n2)
+        if not self._steady:
+            self._fill(t + dt)
+        elif turbulent:  # the rest of the vector is as the last _fill() left it
+            v = self.vector
+            v[W_TU], v[W_TV], v[W_TW] = self._turb
         return self.vector
 
     def at_height(self, z: float) -> np.ndarray:
