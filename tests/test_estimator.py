@@ -506,8 +506,17 @@ def test_stale_input_invalidates_and_recovers() -> None:
     tk += DT
     e = est.update(tk, good(tk))
     assert e.angles_ok and e.valid
-    # the anemometer feeds the direction: stale anemometer -> invalid
-    for _ in range(150):
+    # the anemometer feeds the direction: a stale anemometer is flagged, its wind held for
+    # wind_hold, then the estimate is invalid
+    hold = est.params.wind_hold
+    t_last_anem = tk
+    phi_w = est.last.phi_w
+    while tk < t_last_anem + hold - 0.05:
+        tk += DT
+        e = est.update(tk, dataclasses.replace(good(tk), anemometer=None))
+        assert not e.anemometer_ok or tk - t_last_anem <= 1.0
+    assert not e.anemometer_ok and e.valid and e.phi_w == pytest.approx(phi_w)
+    for _ in range(10):
         tk += DT
         e = est.update(tk, dataclasses.replace(good(tk), anemometer=None))
     assert not e.anemometer_ok and not e.valid and all_finite(e)

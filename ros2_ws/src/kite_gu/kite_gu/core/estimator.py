@@ -45,6 +45,7 @@ from dataclasses import dataclass
 from typing import TypeVar
 
 from .params import EstimatorParams
+from .records import builder
 from .sensors import Measurements
 
 T = TypeVar("T")
@@ -54,9 +55,9 @@ _G = 9.81
 _EPS_T = 1e-9
 
 
-# --------------------------------------------------------------------------------------------
-# Settings
-# --------------------------------------------------------------------------------------------
+def _same_float(a: float, b: float) -> bool:
+    """``a`` and ``b`` are the same number, bit for bit (``0.0`` is not ``-0.0``)."""
+    return a == b and (a != 0.0 or math.copysign(1.0, a) == math.copysign(1.0, b))
 
 
 # --------------------------------------------------------------------------------------------
@@ -74,6 +75,14 @@ class CAFilter:
 
     so any (variable) sample interval is handled. Plain floats: the 3x3 algebra in closed form
     is several times faster than numpy for one filter.
+
+    The covariance and the gains do not depend on the data. With a constant sample interval
+    and noise the covariance settles, within a few hundred samples, on a fixed point *in floating
+    point*: a cycle (prediction and update) returns it bit for bit. :meth:`predict_update` and
+    :meth:`predict_update_rate` notice that and then reuse the gains of that cycle (``_memo``)
+    as long as the interval and the noise variances stay the same; the state is updated with
+    exactly the numbers the full computation would give. Every other method that changes the
+    covariance drops the memo.
 
     Parameters
     ----------
@@ -100,6 +109,7 @@ class CAFilter:
         "p11",
         "p12",
         "p22",
+        "_memo",
     )
 
     def __init__(
@@ -110,6 +120,7 @@ class CAFilter:
         self.a0 = accel_init_std**2
         self.angular = angular
         self.t = math.nan  # time of the state; NaN: not started
+        self._memo: tuple | None = None
 
     @property
     def started(self) -> bool:
@@ -120,15 +131,13 @@ class CAFilter:
         self.t, self.x, self.v, self.a = t, x, 0.0, 0.0
         self.p00, self.p01, self.p02 = var, 0.0, 0.0
         self.p11, self.p12, self.p22 = self.v0, 0.0, self.a0
+        self._memo = None
 
-    def predict(self, t: float) -> None:
-        """Propagate state and covariance to time ``t`` (``t >= self.t``)."""
-        dt = t - self.t
-        if dt <= 0.0:
-            return
-        h = 0.5 * dt * dt
-        self.x += dt * self.v + h * self.a
-        self.v += dt * self.a
+    # --- covariance: P <- F P F^T + Q, and the gain of each kind of measurement --------------
+    def _cov(self) -> tuple[float, float, float, float, float, float]:
+        return self.p00, self.p01, self.p02, self.p11, self.p12, self.p22
+
+    def _predict_cov(self, dt: float, h: float) -> None:
         p00, p01, p02 = self.p00, self.p01, self.p02
         p11, p12, p22 = self.p11, self.p12, self.p22
         # F P F^T with F = [[1, dt, h], [0, 1, dt], [0, 0, 1]], row by row.
@@ -146,43 +155,149 @@ class CAFilter:
         self.p11 = r11 + dt * r12 + q * dt3 / 3.0
         self.p12 = r12 + q * h
         self.p22 = p22 + q * dt
-        self.t = t
 
-    def update_value(self, z: float, var: float) -> None:
-        """Measurement update with ``z = x + noise``, noise variance ``var``."""
+    def _value_gain(self, var: float) -> tuple[float, float, float]:
+        """Gain of ``z = x + noise`` (variance ``var``); updates the covariance."""
         p00, p01, p02 = self.p00, self.p01, self.p02
         s = p00 + var
         k0, k1, k2 = p00 / s, p01 / s, p02 / s
-        y = z - self.x
-        if self.angular:
-            y = math.remainder(y, _TWO_PI)
-        self.x += k0 * y
-        self.v += k1 * y
-        self.a += k2 * y
         self.p00 = p00 - k0 * p00
         self.p01 = p01 - k0 * p01
         self.p02 = p02 - k0 * p02
         self.p11 -= k1 * p01
         self.p12 -= k1 * p02
         self.p22 -= k2 * p02
-        if self.angular and not -math.pi < self.x <= math.pi:
-            self.x = math.remainder(self.x, _TWO_PI)
+        return k0, k1, k2
 
-    def update_rate(self, z: float, var: float) -> None:
-        """Measurement update with ``z = x_dot + noise``, noise variance ``var``."""
+    def _rate_gain(self, var: float) -> tuple[float, float, float]:
+        """Gain of ``z = x_dot + noise`` (variance ``var``); updates the covariance."""
         p01, p11, p12 = self.p01, self.p11, self.p12
         s = p11 + var
         k0, k1, k2 = p01 / s, p11 / s, p12 / s
-        y = z - self.v
-        self.x += k0 * y
-        self.v += k1 * y
-        self.a += k2 * y
         self.p00 -= k0 * p01
         self.p01 -= k0 * p11
         self.p02 -= k0 * p12
         self.p11 = p11 - k1 * p11
         self.p12 = p12 - k1 * p12
         self.p22 -= k2 * p12
+        return k0, k1, k2
+
+    # --- state ---------------------------------------------------------------------------------
+    def _correct_value(self, z: float, k0: float, k1: float, k2: float) -> None:
+        y = z - self.x
+        if self.angular:
+            y = math.remainder(y, _TWO_PI)
+        self.x += k0 * y
+        self.v += k1 * y
+        self.a += k2 * y
+        if self.angular and not -math.pi < self.x <= math.pi:
+            self.x = math.remainder(self.x, _TWO_PI)
+
+    def _correct_rate(self, z: float, k0: float, k1: float, k2: float) -> None:
+        y = z - self.v
+        self.x += k0 * y
+        self.v += k1 * y
+        self.a += k2 * y
+
+    def predict(self, t: float) -> None:
+        """Propagate state and covariance to time ``t`` (``t >= self.t``)."""
+        dt = t - self.t
+        if dt <= 0.0:
+            return
+        self._memo = None
+        h = 0.5 * dt * dt
+        self.x += dt * self.v + h * self.a
+        self.v += dt * self.a
+        self._predict_cov(dt, h)
+        self.t = t
+
+    def update_value(self, z: float, var: float) -> None:
+        """Measurement update with ``z = x + noise``, noise variance ``var``."""
+        self._memo = None
+        self._correct_value(z, *self._value_gain(var))
+
+    def update_rate(self, z: float, var: float) -> None:
+        """Measurement update with ``z = x_dot + noise``, noise variance ``var``."""
+        self._memo = None
+        self._correct_rate(z, *self._rate_gain(var))
+
+    # --- one sample: prediction and update(s), with the memo ---------------------------------
+    def _cycle(self, dt: float, var: float, var_rate: float | None) -> tuple:
+        """Covariance part of one sample: ``(h, value gain[, rate gain])``; notes a fixed
+        point in ``_memo``."""
+        before = self._cov()
+        h = 0.5 * dt * dt
+        if not dt <= 0.0:  # as predict(): NaN goes through
+            self._predict_cov(dt, h)
+        gains = (h, *self._value_gain(var))
+        if var_rate is not None:
+            gains += self._rate_gain(var_rate)
+        # Positive dt and variances: equal (==) later ones are the same numbers bit for bit.
+        fixed = (
+            dt > 0.0
+            and var > 0.0
+            and (var_rate is None or var_rate > 0.0)
+            and all(map(_same_float, before, self._cov()))
+        )
+        self._memo = (dt, var, var_rate, gains) if fixed else None
+        return gains
+
+    def predict_update(self, t: float, z: float, var: float) -> None:
+        """:meth:`predict` to ``t``, then :meth:`update_value` with ``z``, ``var``."""
+        dt = t - self.t
+        memo = self._memo
+        if memo is not None and memo[0] == dt and memo[1] == var and memo[2] is None:
+            h, k0, k1, k2 = memo[3]
+        else:
+            h, k0, k1, k2 = self._cycle(dt, var, None)
+        # The state part of predict() and update_value(), inline (this runs every sample).
+        x, v, a = self.x, self.v, self.a
+        if not dt <= 0.0:
+            x += dt * v + h * a
+            v += dt * a
+            self.t = t
+        y = z - x
+        if self.angular:
+            y = math.remainder(y, _TWO_PI)
+            x += k0 * y
+            if not -math.pi < x <= math.pi:
+                x = math.remainder(x, _TWO_PI)
+        else:
+            x += k0 * y
+        self.x = x
+        self.v = v + k1 * y
+        self.a = a + k2 * y
+
+    def predict_update_rate(
+        self, t: float, z: float, var: float, z_rate: float, var_rate: float
+    ) -> None:
+        """:meth:`predict` to ``t``, :meth:`update_value` with ``z``, ``var``, then
+        :meth:`update_rate` with ``z_rate``, ``var_rate``."""
+        dt = t - self.t
+        memo = self._memo
+        if memo is not None and memo[0] == dt and memo[1] == var and memo[2] == var_rate:
+            h, k0, k1, k2, j0, j1, j2 = memo[3]
+        else:
+            h, k0, k1, k2, j0, j1, j2 = self._cycle(dt, var, var_rate)
+        x, v, a = self.x, self.v, self.a
+        if not dt <= 0.0:
+            x += dt * v + h * a
+            v += dt * a
+            self.t = t
+        y = z - x
+        if self.angular:
+            y = math.remainder(y, _TWO_PI)
+            x += k0 * y
+            if not -math.pi < x <= math.pi:
+                x = math.remainder(x, _TWO_PI)
+        else:
+            x += k0 * y
+        v += k1 * y
+        a += k2 * y
+        y = z_rate - v
+        self.x = x + j0 * y
+        self.v = v + j1 * y
+        self.a = a + j2 * y
 
     def value_at(self, t: float) -> tuple[float, float, float]:
         """``(x, x_dot, x_ddot)`` extrapolated to ``t`` without changing the filter."""
@@ -224,6 +339,10 @@ class TractionWindFit:
     def __init__(self, params: EstimatorParams):
         self.params = params
         self.ccal = params.traction_coefficient()
+        self._weight = params.gravity_mass * _G  # m_g g
+        self._window = params.traction_window
+        self._min_samples = params.traction_min_samples
+        self._min_spread = params.traction_min_phi_spread
         self.reset()
 
     def reset(self) -> None:
@@ -237,31 +356,31 @@ class TractionWindFit:
 
     def add(self, t: float, phi: float, theta: float, r_dot: float, force: float) -> None:
         """Add one traction-phase sample (filtered states at the load cell's stamp)."""
-        p = self.params
         st, ct = math.sin(theta), math.cos(theta)
         cp, sp = math.cos(phi), math.sin(phi)
-        y = math.sqrt(max(force + p.gravity_mass * _G * st, 0.0) / self.ccal) + r_dot
+        y = math.sqrt(max(force + self._weight * st, 0.0) / self.ccal) + r_dot
         x1, x2 = ct * cp, ct * sp
-        s = self._sums
-        s[0] += x1 * x1
-        s[1] += x1 * x2
-        s[2] += x2 * x2
-        s[3] += x1 * y
-        s[4] += x2 * y
-        s[5] += cp
-        s[6] += sp
+        s11, s12, s22, s1y, s2y, sc, ss = self._sums
+        s11 += x1 * x1
+        s12 += x1 * x2
+        s22 += x2 * x2
+        s1y += x1 * y
+        s2y += x2 * y
+        sc += cp
+        ss += sp
         buf = self._buf
         buf.append((t, x1, x2, y, cp, sp))
-        t_old = t - p.traction_window
+        t_old = t - self._window
         while buf[0][0] < t_old:
             _, o1, o2, oy, oc, os_ = buf.popleft()
-            s[0] -= o1 * o1
-            s[1] -= o1 * o2
-            s[2] -= o2 * o2
-            s[3] -= o1 * oy
-            s[4] -= o2 * oy
-            s[5] -= oc
-            s[6] -= os_
+            s11 -= o1 * o1
+            s12 -= o1 * o2
+            s22 -= o2 * o2
+            s1y -= o1 * oy
+            s2y -= o2 * oy
+            sc -= oc
+            ss -= os_
+        self._sums = [s11, s12, s22, s1y, s2y, sc, ss]
         self._pushes += 1
         if self._pushes >= 4096:
             self._resum()
@@ -282,17 +401,17 @@ class TractionWindFit:
 
     def _solve(self, t: float) -> None:
         n = len(self._buf)
-        if n < self.params.traction_min_samples:
+        if n < self._min_samples:
             return
-        s = self._sums
-        resultant = math.hypot(s[5], s[6]) / n
+        s11, s12, s22, s1y, s2y, sc, ss = self._sums
+        resultant = math.hypot(sc, ss) / n
         # Circular standard deviation of phi: handles the wrap at +-pi.
         self.spread = math.sqrt(-2.0 * math.log(min(max(resultant, 1e-300), 1.0)))
-        det = s[0] * s[2] - s[1] * s[1]
-        if self.spread < self.params.traction_min_phi_spread or not det > 0.0:
+        det = s11 * s22 - s12 * s12
+        if self.spread < self._min_spread or not det > 0.0:
             return
-        pw = (s[2] * s[3] - s[1] * s[4]) / det
-        qw = (s[0] * s[4] - s[1] * s[3]) / det
+        pw = (s22 * s1y - s12 * s2y) / det
+        qw = (s11 * s2y - s12 * s1y) / det
         self.phi_w = math.atan2(qw, pw)
         self.speed = math.hypot(pw, qw)
         self.fit_t = t
@@ -377,6 +496,9 @@ class Estimate:
 
 
 _NAN = math.nan
+_INF = math.inf
+_HALF_PI = 0.5 * math.pi
+_make_estimate = builder(Estimate)
 
 
 class Estimator:
@@ -399,6 +521,14 @@ class Estimator:
         self._var_len = p.length_noise_std**2
         self._var_speed = p.speed_noise_std**2
         self._use_traction = p.direction_source == "traction"
+        # Settings of update() and _output(), looked up once (the params are frozen).
+        self._timeouts = (
+            p.line_angle_timeout,
+            p.drum_timeout,
+            p.load_cell_timeout,
+            p.anemometer_timeout,
+        )
+        self._wind_height = (p.min_height, p.anemometer_height, p.shear_exponent)
         self.reset()
 
     def reset(self) -> None:
@@ -421,14 +551,6 @@ class Estimator:
         self.rejections = {"angles": 0, "drums": 0, "load_cell": 0, "anemometer": 0, "t": 0}
 
     # ----------------------------------------------------------------------------------------
-    def _accept(self, key: str, name: str, stamp: float, t: float, rejected: list[str]) -> bool:
-        """Stamp check of one sample: finite, not before the previous one, not after ``t``."""
-        if stamp == stamp and self._stamp[key] < stamp <= t + _EPS_T and stamp != math.inf:
-            return True
-        rejected.append(name)
-        self.rejections[name] += 1
-        return False
-
     def _reject(self, name: str, rejected: list[str]) -> None:
         rejected.append(name)
         self.rejections[name] += 1
@@ -461,81 +583,99 @@ class Estimator:
                 return dataclasses.replace(self.last, rejected=("t",), valid=False)
             t = self._t
         self._t = t
-        p = self.params
         rejected: list[str] = []
         st = self._stamp
+        te = t + _EPS_T
+        angle_timeout, drum_timeout, load_timeout, anem_timeout = self._timeouts
+        # Each input: the stamp check (finite, not before the previous sample of that input,
+        # not after t), then the content check; a failure of either rejects the sample.
 
         # --- line angles ------------------------------------------------------------------
         la = measurements.line_angles
-        if la is not None and self._accept("angles", "angles", la.stamp, t, rejected):
-            ph, th = la.phi, la.theta
-            if math.isfinite(ph) and -0.5 * math.pi <= th <= 0.5 * math.pi:
-                if la.stamp - st["angles"] > p.line_angle_timeout:
-                    self.phi_f.start(la.stamp, math.remainder(ph, _TWO_PI), self._var_angle)
-                    self.theta_f.start(la.stamp, th, self._var_angle)
+        if la is not None:
+            stamp = la.stamp
+            last = st["angles"]
+            if stamp == stamp and last < stamp <= te and stamp != _INF:
+                ph, th = la.phi, la.theta
+                if math.isfinite(ph) and -_HALF_PI <= th <= _HALF_PI:
+                    var = self._var_angle
+                    if stamp - last > angle_timeout:
+                        self.phi_f.start(stamp, math.remainder(ph, _TWO_PI), var)
+                        self.theta_f.start(stamp, th, var)
+                    else:
+                        self.phi_f.predict_update(stamp, ph, var)
+                        self.theta_f.predict_update(stamp, th, var)
+                    st["angles"] = stamp
                 else:
-                    self.phi_f.predict(la.stamp)
-                    self.phi_f.update_value(ph, self._var_angle)
-                    self.theta_f.predict(la.stamp)
-                    self.theta_f.update_value(th, self._var_angle)
-                st["angles"] = la.stamp
+                    self._reject("angles", rejected)
             else:
                 self._reject("angles", rejected)
 
         # --- main drum ----------------------------------------------------------------------
         dr = measurements.drums
-        if dr is not None and self._accept("drums", "drums", dr.stamp, t, rejected):
-            length, speed = dr.lengths[0], dr.speeds[0]
-            if math.isfinite(length) and math.isfinite(speed) and length >= 0.0:
-                if dr.stamp - st["drums"] > p.drum_timeout:
-                    self.r_f.start(dr.stamp, length, self._var_len)
-                    self.r_f.update_rate(speed, self._var_speed)
+        if dr is not None:
+            stamp = dr.stamp
+            last = st["drums"]
+            if stamp == stamp and last < stamp <= te and stamp != _INF:
+                length, speed = dr.lengths[0], dr.speeds[0]
+                if math.isfinite(length) and math.isfinite(speed) and length >= 0.0:
+                    rf = self.r_f
+                    if stamp - last > drum_timeout:
+                        rf.start(stamp, length, self._var_len)
+                        rf.update_rate(speed, self._var_speed)
+                    else:
+                        rf.predict_update_rate(stamp, length, self._var_len, speed, self._var_speed)
+                    st["drums"] = stamp
                 else:
-                    self.r_f.predict(dr.stamp)
-                    self.r_f.update_value(length, self._var_len)
-                    self.r_f.update_rate(speed, self._var_speed)
-                st["drums"] = dr.stamp
+                    self._reject("drums", rejected)
             else:
                 self._reject("drums", rejected)
 
-        angles_ok = t - st["angles"] <= p.line_angle_timeout
-        drums_ok = t - st["drums"] <= p.drum_timeout
+        angles_ok = t - st["angles"] <= angle_timeout
+        drums_ok = t - st["drums"] <= drum_timeout
 
         # --- load cell -> traction fit ------------------------------------------------------
         lc = measurements.load_cell
-        if lc is not None and self._accept("load", "load_cell", lc.stamp, t, rejected):
-            if math.isfinite(lc.force):
-                st["load"] = lc.stamp
-                if phase_is_traction and angles_ok and drums_ok:
-                    phi, theta = (
-                        self.phi_f.value_at(lc.stamp)[0],
-                        self.theta_f.value_at(lc.stamp)[0],
-                    )
-                    r_dot = self.r_f.value_at(lc.stamp)[1]
-                    self.traction.add(lc.stamp, phi, theta, r_dot, lc.force)
+        if lc is not None:
+            stamp = lc.stamp
+            if stamp == stamp and st["load"] < stamp <= te and stamp != _INF:
+                if math.isfinite(lc.force):
+                    st["load"] = stamp
+                    if phase_is_traction and angles_ok and drums_ok:
+                        phi, theta = (
+                            self.phi_f.value_at(stamp)[0],
+                            self.theta_f.value_at(stamp)[0],
+                        )
+                        r_dot = self.r_f.value_at(stamp)[1]
+                        self.traction.add(stamp, phi, theta, r_dot, lc.force)
+                else:
+                    self._reject("load_cell", rejected)
             else:
                 self._reject("load_cell", rejected)
-        load_ok = t - st["load"] <= p.load_cell_timeout
+        load_ok = t - st["load"] <= load_timeout
 
         # --- anemometer ---------------------------------------------------------------------
         an = measurements.anemometer
         if an is not None:
+            stamp = an.stamp
             last = st["anem"]
-            if self._accept("anem", "anemometer", an.stamp, t, rejected):
+            if stamp == stamp and last < stamp <= te and stamp != _INF:
                 if math.isfinite(an.direction) and math.isfinite(an.speed) and an.speed >= 0.0:
                     u = an.speed * math.cos(an.direction)
                     v = an.speed * math.sin(an.direction)
-                    if an.stamp - last > p.anemometer_timeout:
+                    if stamp - last > anem_timeout:
                         self._wu, self._wv, self._ws = u, v, an.speed
                     else:
-                        k = 1.0 - math.exp(-(an.stamp - last) / p.anemometer_time_constant)
+                        k = 1.0 - math.exp(-(stamp - last) / self.params.anemometer_time_constant)
                         self._wu += k * (u - self._wu)
                         self._wv += k * (v - self._wv)
                         self._ws += k * (an.speed - self._ws)
-                    st["anem"] = an.stamp
+                    st["anem"] = stamp
                 else:
                     self._reject("anemometer", rejected)
-        anem_ok = t - st["anem"] <= p.anemometer_timeout
+            else:
+                self._reject("anemometer", rejected)
+        anem_ok = t - st["anem"] <= anem_timeout
 
         return self._output(t, phase_is_traction, angles_ok, drums_ok, load_ok, anem_ok, rejected)
 
@@ -555,28 +695,44 @@ class Estimator:
         if pf.started:
             # Stale: hold the last state rather than extrapolate a constant acceleration.
             t_ang = t if angles_ok else pf.t
-            phi, phi_dot, phi_ddot = pf.value_at(t_ang)
-            theta, theta_dot, theta_ddot = tf.value_at(t_ang)
+            # value_at() inline where the filter is already at t_ang (the usual case)
+            if t_ang - pf.t <= 0.0:
+                phi, phi_dot, phi_ddot = pf.x, pf.v, pf.a
+            else:
+                phi, phi_dot, phi_ddot = pf.value_at(t_ang)
+            if t_ang - tf.t <= 0.0:
+                theta, theta_dot, theta_ddot = tf.x, tf.v, tf.a
+            else:
+                theta, theta_dot, theta_ddot = tf.value_at(t_ang)
         else:
             phi = phi_dot = phi_ddot = theta = theta_dot = theta_ddot = _NAN
         if rf.started:
-            r, r_dot, r_ddot = rf.value_at(t if drums_ok else rf.t)
+            t_r = t if drums_ok else rf.t
+            if t_r - rf.t <= 0.0:
+                r, r_dot, r_ddot = rf.x, rf.v, rf.a
+            else:
+                r, r_dot, r_ddot = rf.value_at(t_r)
         else:
             r = r_dot = r_ddot = _NAN
 
         # Wind from the anemometer (eqn:L_W with a power shear law).
-        if self._ws == self._ws:
+        ws = self._ws
+        if ws == ws:
+            min_height, anem_height, shear = self._wind_height
             phi_w_an = math.atan2(self._wv, self._wu)
-            z = max(r * math.sin(theta), p.min_height) if r == r and theta == theta else _NAN
-            w_an = self._ws * (z / p.anemometer_height) ** p.shear_exponent
+            z = max(r * math.sin(theta), min_height) if r == r and theta == theta else _NAN
+            w_an = ws * (z / anem_height) ** shear
         else:
             phi_w_an = w_an = _NAN
         tr = self.traction
-        tr_valid = tr.valid(t)
+        tr_valid = t - tr.fit_t <= tr.params.traction_hold  # tr.valid(t)
         if self._use_traction:
             phi_w, dir_ok, w_sel, w_ok = tr.phi_w, tr_valid, tr.speed, tr_valid
         else:
-            phi_w, dir_ok, w_sel, w_ok = phi_w_an, anem_ok, w_an, anem_ok
+            # A stale anemometer's low-passed wind is held for wind_hold (it changes slowly):
+            # anemometer_ok says it is stale, the estimate stays usable meanwhile.
+            held = anem_ok or (ws == ws and t - self._stamp["anem"] <= p.wind_hold)
+            phi_w, dir_ok, w_sel, w_ok = phi_w_an, held, w_an, held
         if not dir_ok and tr_valid:
             phi_w = tr.phi_w  # fall back to the other source; `valid` still says it is missing
         elif not dir_ok and phi_w_an == phi_w_an:
@@ -604,7 +760,9 @@ class Estimator:
             and c_ok
             and (load_ok or not (traction_phase and self._use_traction))
         )
-        est = Estimate(
+        # Positional, in field order; _make_estimate is Estimate(...) without the cost of a
+        # frozen dataclass's __init__ (kite_gu.core.records).
+        est = _make_estimate(
             t,
             phi,
             theta,
@@ -628,7 +786,7 @@ class Estimator:
             drums_ok,
             load_ok,
             anem_ok,
-            tuple(rejected),
+            tuple(rejected) if rejected else (),
             valid,
         )
         self.last = est

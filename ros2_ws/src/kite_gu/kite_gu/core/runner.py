@@ -17,12 +17,15 @@ import numpy as np
 from . import control as ctl
 from .errors import SimulationEnded
 from .estimator import Estimator
+from .faults import FaultInjector
 from .metrics import CycleMetrics, cycle_metrics
 from .params import InitialState, SystemParams
+from .records import builder
 from .reeling import Reeling
 from .simulator import Commands, Simulator
 
 PHASE_CODE = {name: i for i, name in enumerate(ctl.PHASES)}
+_make_commands = builder(Commands)  # Commands(delta_ref, motor_torque), faster (see records)
 
 SERIES = (
     ("t", "s", "time"),
@@ -103,6 +106,9 @@ def run(
     dt = 1.0 / params.control.rate
     n_max = int(math.ceil(duration / dt - 1e-9))
     sim = Simulator(params, seed=seed)
+    # injected faults (sim.faults, docs/faults.md), as sim_node applies them
+    inj = FaultInjector(params.sim.faults, params.actuator.delta_max) if params.sim.faults else None
+    t_now = 0.0
     est = Estimator(params.estimator)
     if initial is not None:
         sim.reset(initial)
@@ -123,26 +129,36 @@ def run(
     ended = "duration"
     done_code = PHASE_CODE[ctl.DONE]
     pc = PHASE_CODE
+    # Bound once: this loop runs at the control rate.
+    sim_step, est_update, sup_update, reel_update = sim.step, est.update, sup.update, reel.update
+    append = rows.append
+    traction = ctl.TRACTION
+    cos, sin, atan2, hypot = math.cos, math.sin, math.atan2, math.hypot
     for _ in range(n_max):
+        if inj is not None:
+            cmd = _make_commands(*inj.commands(t_now, cmd.delta_ref, cmd.motor_torque))
         try:
-            tr, meas = sim.step(cmd, dt)
+            tr, meas = sim_step(cmd, dt)
         except SimulationEnded as exc:
             ended = exc.reason
             break
+        if inj is not None:
+            meas = inj.measurements(meas)
+            t_now = tr.t
         t = tr.t
         if meas.drums is not None:
             speed = meas.drums.speeds[0]
         if meas.load_cell is not None:
             force = meas.load_cell.force
-        e = est.update(t, meas, sup.phase == ctl.TRACTION)
-        out = sup.update(t, e)
-        ro = reel.update(t, out.phase, speed, force, out.reel_in_scale)
-        cmd = Commands(out.delta_ref, ro.torque)
+        e = est_update(t, meas, sup.phase == traction)
+        out = sup_update(t, e)
+        ro = reel_update(t, out.phase, speed, force, out.reel_in_scale)
+        cmd = _make_commands(out.delta_ref, ro.torque)
         w = tr.wind_at_kite
         th, ph = tr.theta, tr.phi
-        ct, st = math.cos(th), math.sin(th)
+        ct, st = cos(th), sin(th)
         code = pc[out.phase]
-        rows.append(
+        append(
             (
                 t,
                 code,
@@ -163,14 +179,14 @@ def run(
                 e.gamma_r,
                 out.gamma_ref,
                 e.phi_w,
-                math.atan2(w[1], w[0]),
-                math.hypot(w[0], w[1]),
+                atan2(w[1], w[0]),
+                hypot(w[0], w[1]),
                 e.wind_speed_anemometer,
                 tr.apparent_wind,
                 theta_ref,
                 tr.r_dot,
-                (w[0] * math.cos(ph) + w[1] * math.sin(ph)) * ct + w[2] * st,
-                tr.r * math.hypot(tr.theta_dot, ct * tr.phi_dot),
+                (w[0] * cos(ph) + w[1] * sin(ph)) * ct + w[2] * st,
+                tr.r * hypot(tr.theta_dot, ct * tr.phi_dot),
                 tr.c_l,
                 tr.c_l / tr.c_d_eq if tr.c_d_eq > 0.0 else math.nan,
             )
