@@ -456,10 +456,15 @@ def test_controller_fast_path_publishes_what_the_slow_path_does(ros):
     for k in range(1, 800):
         t = 0.01 * k
         data = _estimate_bytes(rng, t)
+        n = fast.counters.get("commands", 0)
         fast._on_estimate(data)
         slow._on_estimate_slow(data)
-        outs.append((t, fast.last))
-    assert fast.counters == slow.counters == {"commands": 799}
+        # an estimate with an infinite value is refused and answered neutral, no state
+        outs.append((t, fast.last if fast.counters.get("commands", 0) > n else None))
+    assert fast.counters == slow.counters
+    refused = fast.counters.get("rejected estimates (infinite)", 0)
+    assert fast.counters["commands"] + refused == 799 and refused > 0
+    assert fast.counters["rejected estimates (unknown values: neutral)"] > 0
     cmds = fast.pub_cmd.decoded(JointState)
     states = fast.pub_state.decoded(JointState)
     assert all(isinstance(x, bytes) for x in fast.pub_cmd.sent + fast.pub_state.sent)
@@ -469,14 +474,18 @@ def test_controller_fast_path_publishes_what_the_slow_path_does(ros):
         assert_same_joint_state(a, b)
     k = fast.sup.design.k
     modes = set()
-    for (t, out), cmd, state in zip(outs, cmds, states, strict=True):
-        want = itf.joint_state(t, itf.STEERING_NAMES, [out.delta_ref])
+    states_left = iter(states)
+    for (t, out), cmd in zip(outs, cmds, strict=True):
+        want = itf.joint_state(t, itf.STEERING_NAMES, [0.0 if out is None else out.delta_ref])
         want.header.frame_id = fastmsg.source_id("controller_node")  # the command's source
-        if not math.isfinite(out.delta_ref):
+        if not math.isfinite(want.position[0]):
             want.position = [0.0]
         assert_same_joint_state(cmd, want)
-        assert_same_joint_state(state, cn.state_message(out, t, k))
-        modes.add(state.header.frame_id)
+        if out is not None:
+            state = next(states_left)
+            assert_same_joint_state(state, cn.state_message(out, t, k))
+            modes.add(state.header.frame_id)
+    assert next(states_left, None) is None
     assert len(modes) > 1, modes
     assert [m.data for m in fast.pub_phase.sent] == [m.data for m in slow.pub_phase.sent]
     fast.destroy_node()
@@ -526,7 +535,7 @@ def test_reeling_fast_path_publishes_what_the_slow_path_does(ros):
         fast._on_drums(data)
         slow._on_drums_slow(data)
         outs.append((t, fast.last))
-    assert fast.counters == slow.counters == {"commands": 899}
+    assert fast.counters == slow.counters and fast.counters["commands"] == 899
     cmds = fast.pub_cmd.decoded(JointState)
     states = fast.pub_state.decoded(JointState)
     assert all(isinstance(x, bytes) for x in fast.pub_cmd.sent + fast.pub_state.sent)

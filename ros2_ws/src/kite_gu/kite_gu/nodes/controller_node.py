@@ -18,8 +18,8 @@ the stamp and values patched in place, published as bytes.
 
 Lost input (``control.supervisor.input_timeout_wall``, wall clock): when no estimate arrives
 for that long, even with sim time standing still (a stopped estimator, a cut link), the node
-publishes phase ``safe`` and neutral steering (10 Hz, stamped with the last estimate's stamp,
-so the ground unit applies it as its last command) and reports WARN on ``/diagnostics``; the
+publishes phase ``safe`` and neutral steering (10 Hz, stamped with its clock: in lockstep the
+step the ground unit waits for) and reports WARN on ``/diagnostics``; the
 next estimate resumes the supervisor where it was.
 
 Restart: the node parameters ``resume_phase`` (one of the phases, empty: start in traction),
@@ -55,6 +55,7 @@ from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
 
 _N_STATE = len(itf.CONTROLLER_NAMES)
+_INFS = (math.inf, -math.inf)
 
 
 def state_values(out: ctl.ControlOutput, k: tuple[float, float]) -> tuple[float, ...]:
@@ -108,6 +109,8 @@ class ControllerNode(KiteNode):
         self._publish_phase(self.sup.phase)
         self.last: ctl.ControlOutput | None = None
         self._last_stamp = (0, 0)
+        self._last_ns = -1  # stamp of the last estimate controlled [ns]
+        self._pending = None  # stamp of the estimate being handled
         self._safe_timer = None
         self.watch_input(itf.ESTIMATE, self.params.control.supervisor.input_timeout_wall)
         # in lockstep, the estimates once the command reaches the ground unit
@@ -154,8 +157,16 @@ class ControllerNode(KiteNode):
         self.diag_level, self.diag_message = 0, "ok"
 
     def _send_neutral(self) -> None:
-        self._send(*self._last_stamp, 0.0)
+        # stamped with the node's clock: in lockstep the sim time of the step the ground unit
+        # waits for (answered neutral), in real time now
+        ns = self.get_clock().now().nanoseconds
+        self._send(ns // 1_000_000_000, ns % 1_000_000_000, 0.0)
         self.count("neutral_commands")
+
+    def on_callback_error(self, exc: Exception) -> None:
+        """A step that failed is answered with neutral steering, so the lockstep goes on."""
+        if self._pending is not None:
+            self._send(*self._pending, 0.0)
 
     def _subscribe_inputs(self) -> None:
         self.create_subscription(
@@ -188,6 +199,7 @@ class ControllerNode(KiteNode):
 
     def _on_estimate(self, data: bytes) -> None:
         self.fed(itf.ESTIMATE)
+        self._pending = fastmsg.read_stamp(data)  # answered neutral if the step fails
         r = ESTIMATE_READER.read(data)
         if r is None:
             return self._on_estimate_slow(data)
@@ -215,6 +227,23 @@ class ControllerNode(KiteNode):
 
     def _control(self, sec: int, nsec: int, est: Estimate) -> None:
         """One control step: the command stamped ``sec, nsec`` (the estimate's), the state."""
+        ns = sec * 1_000_000_000 + nsec
+        if ns <= self._last_ns:
+            # repeated or going backwards: the supervisor's time never runs back
+            self.count("rejected estimates (stamp not newer)")
+            self.diag_message = "rejected an estimate whose stamp is not newer than the last"
+            return self._send(sec, nsec, 0.0)
+        used = (est.theta, est.phi, est.r, est.theta_dot, est.phi_dot, est.gamma, est.phi_w)
+        if any(x in _INFS for x in used) or est.gamma_r in _INFS:
+            # an infinite value is never an estimate (NaN means "not known": the supervisor
+            # answers it with neutral steering)
+            self.count("rejected estimates (infinite)")
+            self.diag_message = "rejected an estimate with an infinite value"
+            return self._send(sec, nsec, 0.0)
+        if any(x != x for x in used):
+            # taken (the supervisor answers "not known" with neutral steering), but reported
+            self.count("rejected estimates (unknown values: neutral)")
+        self._last_ns = ns
         out = self.sup.update(est.t, est)
         self.last = out
         self._last_stamp = (sec, nsec)

@@ -36,6 +36,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
+from kite_gu.core.control import PHASES
 from kite_gu.core.estimator import Estimate, Estimator
 from kite_gu.core.sensors import (
     AnemometerSample,
@@ -207,6 +208,10 @@ class EstimatorNode(KiteNode):
             return None
 
     def _on_phase(self, msg: String) -> None:
+        if msg.data not in PHASES:
+            self.count("rejected phases")
+            self.diag_message = f"rejected phase {msg.data!r}"
+            return
         self.phase = msg.data
 
     def _on_wind(self, msg: Vector3Stamped) -> None:

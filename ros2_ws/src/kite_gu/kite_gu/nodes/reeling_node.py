@@ -68,6 +68,7 @@ class ReelingNode(KiteNode):
         self._state_wires = fastmsg.WireCache(_state_wire)
         self.create_subscription(String, itf.PHASE, self.guarded(self._on_phase), itf.LATCHED_QOS)
         self.reel_in_scale = 1.0
+        self._last_ns = -1  # stamp of the last drums answered [ns]
         self.create_subscription(
             Float64, itf.REEL_IN_SCALE, self.guarded(self._on_scale), itf.LATCHED_QOS
         )
@@ -139,6 +140,16 @@ class ReelingNode(KiteNode):
 
     def _answer(self, sec: int, nsec: int, t: float, speed: float, force: float) -> None:
         """The command stamped ``sec, nsec`` (the drums'), and the state."""
+        ns = sec * 1_000_000_000 + nsec
+        if ns <= self._last_ns:
+            # repeated or going backwards: the reeling's clock (ramps, slew) never runs back
+            self.count("rejected drums (stamp not newer)")
+            self.diag_message = "rejected /gu/drums whose stamp is not newer than the last"
+            torque = self.reel.torque if self.reel.torque == self.reel.torque else 0.0
+            return self._send(sec, nsec, torque)
+        self._last_ns = ns
+        if not (math.isfinite(speed) and math.isfinite(force)):
+            self.count("drums with non-finite speed or force")
         out = self.reel.update(t, self.phase, speed, force, self.reel_in_scale)
         self.last = out
         self._send(sec, nsec, out.torque)

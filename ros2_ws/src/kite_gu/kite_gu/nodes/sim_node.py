@@ -33,7 +33,10 @@ Lockstep (``sim.mode: lockstep``)
     ``sim.lockstep_deadline`` has passed since step ``k`` was published, the step goes on with
     the last valid command received on each topic that did not answer (any stamp), counting
     ``missed_deadlines`` and ``missed_<topic>``. Commands with other stamps do not count for
-    the handshake (``late_commands``) but become the last commands received.
+    the handshake (``late_commands``) but become the last commands received, if they are
+    newer than the last applied command of their topic and not after the last published
+    step; a command stamped at or before the last applied one (repeated, going backwards) or
+    after the last step is dropped (``stale_<topic>``, ``future_commands``).
 
 Real time (``sim.mode: realtime``)
     A wall timer with period ``dt / sim.realtime_factor`` steps the simulator with the latest
@@ -153,6 +156,7 @@ class SimNode(KiteNode):
         self.last_torque = float(p.control.reeling.torque_min)
         self.step_delta: float | None = None
         self.step_torque: float | None = None
+        self.last_cmd_ns = {"steering_cmd": -1, "main_drum_cmd": -1}  # last applied stamps
         self.owner: dict[str, str | None] = {}  # command topic -> the source followed
         self.owner_seen: dict[str, float] = {}  # wall time of its last command
         # control latency: samples of step k published -> first command stamped t_k arrives
@@ -283,9 +287,24 @@ class SimNode(KiteNode):
         )
         return False
 
+    def _fresh(self, topic: str, ns: int) -> bool:
+        """A command is applied only if its stamp is newer than the last applied one on its
+        topic and not after the last published step; others are dropped and counted."""
+        if ns <= self.last_cmd_ns[topic]:
+            self.count("stale_commands")
+            self.count(f"stale_{topic}")
+            self.diag_message = f"dropped {topic} stamped {ns * 1e-9:.3f} s: not newer"
+            return False
+        if ns > self.t_k_ns:
+            self.count("future_commands")
+            self.diag_message = f"dropped {topic} stamped {ns * 1e-9:.3f} s: after the last step"
+            return False
+        self.last_cmd_ns[topic] = ns
+        return True
+
     def _on_steering(self, data: bytes) -> None:
         cmd = self._command(data, "steering_cmd", itf.STEERING_NAMES, 0)
-        if cmd is None:
+        if cmd is None or not self._fresh("steering_cmd", cmd[0]):
             return
         ns, self.last_delta = cmd
         self.lat_steering.arrived(ns, time.monotonic())
@@ -299,7 +318,7 @@ class SimNode(KiteNode):
 
     def _on_main_drum(self, data: bytes) -> None:
         cmd = self._command(data, "main_drum_cmd", itf.MAIN_DRUM_NAMES, 2)
-        if cmd is None:
+        if cmd is None or not self._fresh("main_drum_cmd", cmd[0]):
             return
         ns, self.last_torque = cmd
         self.lat_main_drum.arrived(ns, time.monotonic())

@@ -78,7 +78,11 @@ def _descriptor(name: str, value: Any, meta: dict) -> ParameterDescriptor:
     if lo is not None or hi is not None:
         rng = f"; allowed {'(' if meta.get('lo_open') else '['}{lo if lo is not None else '-inf'}"
         rng += f", {hi if hi is not None else 'inf'}{')' if meta.get('hi_open') else ']'}"
-    d = ParameterDescriptor(name=name, description=f"{text} [{unit}]{rng}")
+    # dynamic typing: a value of the wrong type reaches the records' validation, whose message
+    # names the field (rclpy's own type check does not)
+    d = ParameterDescriptor(
+        name=name, description=f"{text} [{unit}]{rng}", dynamic_typing=True
+    )
     if isinstance(value, float) and lo is not None and hi is not None:
         d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi))]
     if "choices" in meta:
@@ -132,7 +136,7 @@ class KiteNode(Node):
         try:
             params = base
             for leaf, v in overrides.items():
-                params = replace_path(params, leaf, list(v) if isinstance(v, list) else v)
+                params = replace_path(params, leaf, _plain(v))
             params = load_params(to_mapping(params))  # whole-record cross checks
         except ConfigError as exc:
             raise SystemExit(self._fatal(f"parameters: {exc}")) from None
@@ -167,7 +171,7 @@ class KiteNode(Node):
                 v = p.value
                 if p.type_ == ParameterType.PARAMETER_NOT_SET:
                     return SetParametersResult(successful=False, reason=f"{p.name}: cannot unset")
-                params = replace_path(params, p.name, list(v) if isinstance(v, list) else v)
+                params = replace_path(params, p.name, _plain(v))
             params = load_params(to_mapping(params))
         except ConfigError as exc:
             self.get_logger().warning(f"rejected parameter change: {exc}")
@@ -267,6 +271,16 @@ class KiteNode(Node):
 
     def on_callback_error(self, exc: Exception) -> None:
         """Publish a safe command (subclasses)."""
+
+
+def _plain(v: Any) -> Any:
+    """A parameter value as the records take it: arrays (rclpy gives ``array.array``) as
+    lists."""
+    import array
+
+    if isinstance(v, (list, tuple, array.array)):
+        return list(v)
+    return v
 
 
 def _level_byte(level: int | bytes) -> bytes:
