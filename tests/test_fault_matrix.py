@@ -6,6 +6,7 @@ The process faults (kill/stop) need the graph: tests/test_faults_graph.py."""
 from __future__ import annotations
 
 import dataclasses
+import os
 
 import pytest
 
@@ -61,9 +62,17 @@ def _params(controller: str, spec: str) -> SystemParams:
     )
 
 
-@pytest.mark.parametrize("t_fault", TIMES)
-@pytest.mark.parametrize("spec", TABLE)
-@pytest.mark.parametrize("controller", ["elevation", "velocity_angle"])
+def _cases() -> list[tuple[str, str, float]]:
+    """Every fault in traction and in retraction; with KITE_FULL_MATRIX=1 with each controller
+    at both times (100 runs), else each fault at both times, the controller alternating (50
+    runs, each fault and each time still met by both controllers across the table)."""
+    ctrls = ("elevation", "velocity_angle")
+    if os.environ.get("KITE_FULL_MATRIX"):
+        return [(c, s, t) for c in ctrls for s in TABLE for t in TIMES]
+    return [(ctrls[(i + j) % 2], s, t) for i, s in enumerate(TABLE) for j, t in enumerate(TIMES)]
+
+
+@pytest.mark.parametrize("controller, spec, t_fault", _cases())
 def test_single_fault_does_not_crash_the_wing(controller, spec, t_fault):
     text = spec.format(T=f"{t_fault:g}")
     r = run(_params(controller, text), duration=400.0, seed=1)

@@ -162,8 +162,15 @@ def test_same_seed_gives_the_same_truth_in_the_bag(tmp_path):
             t: kbag.joint_state_arrays(tmp_path / name / "bag", t)
             for t in (itf.SIM_STATE, itf.STEERING_CMD, itf.MAIN_DRUM_CMD)
         }
-    for topic, a in runs["a"].items():
-        b = runs["b"][topic]
+
+    def first_per_stamp(x):
+        # the answer to each step; after sim.duration the controller's watchdog adds neutral
+        # commands stamped with the last step, as many as the wall time until the stop allows
+        _, i = np.unique(x["stamp"], return_index=True)
+        return {k: x[k][np.sort(i)] for k in ("stamp", "position", "velocity", "effort")}
+
+    for topic in runs["a"]:
+        a, b = first_per_stamp(runs["a"][topic]), first_per_stamp(runs["b"][topic])
         assert a["stamp"].size >= 1100, topic  # 12 s at 100 Hz
         assert np.array_equal(a["stamp"], b["stamp"]), topic
         for key in ("position", "velocity", "effort"):

@@ -64,13 +64,21 @@ def _leftover_processes(marker: str) -> list[str]:
 PROFILE = ROOT / "scripts" / "fastdds_cross_host.xml"
 
 
-@pytest.fixture(scope="module", params=["default", "heartbeat_profile"])
+# Fast DDS as it comes is flown too with KITE_NETNS_ALL=1 (the suite keeps to the documented
+# cross-host profile to stay short).
+VARIANTS = ["default", "heartbeat_profile"] if os.environ.get("KITE_NETNS_ALL") else [
+    "heartbeat_profile"
+]  # fmt: skip
+
+
+@pytest.fixture(scope="module", params=VARIANTS)
 def split(request, tmp_path_factory):
-    """One cycle with the link cut at sim t = 20 s: Fast DDS as it comes, and with the
-    documented cross-host profile (writer heartbeat every 0.1 s)."""
+    """One short cycle (line 50 -> 90 m) with the link cut at sim t = 20 s, with the
+    documented cross-host profile (writer heartbeat every 0.1 s) and, with KITE_NETNS_ALL=1,
+    Fast DDS as it comes."""
     out = tmp_path_factory.mktemp(request.param)
     cmd = ["bash", str(SCRIPT), "--out", str(out), "--cycles", "1", "--cut-at", "20",
-           "--cut-duration", str(CUT)]  # fmt: skip
+           "--cut-duration", str(CUT), "--set", "control.supervisor.max_length=90"]  # fmt: skip
     if request.param == "heartbeat_profile":
         cmd += ["--fastdds-profile", str(PROFILE)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

@@ -80,9 +80,7 @@ def _descriptor(name: str, value: Any, meta: dict) -> ParameterDescriptor:
         rng += f", {hi if hi is not None else 'inf'}{')' if meta.get('hi_open') else ']'}"
     # dynamic typing: a value of the wrong type reaches the records' validation, whose message
     # names the field (rclpy's own type check does not)
-    d = ParameterDescriptor(
-        name=name, description=f"{text} [{unit}]{rng}", dynamic_typing=True
-    )
+    d = ParameterDescriptor(name=name, description=f"{text} [{unit}]{rng}", dynamic_typing=True)
     if isinstance(value, float) and lo is not None and hi is not None:
         d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi))]
     if "choices" in meta:
