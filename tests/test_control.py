@@ -181,22 +181,26 @@ def test_phase_machine_switches_counts_and_goes_safe():
     assert sup.update(0.0, estimate(r=60.0, phi=0.0, theta=0.5, gamma=1.0)).phase == "traction"
     assert sup.update(0.01, estimate(r=150.0, phi=0.0, theta=0.5)).phase == "transition"
     # not done: elevation still far from theta_ref
-    assert sup.update(0.02, estimate(r=150.0, phi=1.3, theta=0.5)).phase == "transition"
+    assert sup.update(0.02, estimate(r=150.0, phi=1.5, theta=0.5)).phase == "transition"
+    # near theta_ref and slow, but not yet at the border (done_azimuth 1.45 rad)
+    assert sup.update(0.025, estimate(r=150.0, phi=1.4, theta=0.95)).phase == "transition"
     # at the border, near theta_ref, slow: retraction
-    assert sup.update(0.03, estimate(r=150.0, phi=1.3, theta=0.95)).phase == "retraction"
+    assert sup.update(0.03, estimate(r=150.0, phi=1.5, theta=0.95)).phase == "retraction"
     assert sup.update(0.04, estimate(r=51.0)).phase == "retraction"
     out = sup.update(0.05, estimate(r=50.0))
     assert out.phase == "traction" and out.cycle == 1 and out.mode == ctl.MODE_LAUNCH
     sup.update(0.06, estimate(r=150.0, phi=0.0, theta=0.5))
     # the transition times out after control.transition.timeout
-    assert sup.update(40.0, estimate(r=150.0, phi=0.5, theta=0.5)).phase == "retraction"
-    assert sup.update(41.0, estimate(r=50.0)).phase == "done"
+    t_out = 0.06 + p.control.transition.timeout + 0.01
+    assert sup.update(t_out, estimate(r=150.0, phi=0.5, theta=0.5)).phase == "retraction"
+    assert sup.update(t_out + 1.0, estimate(r=50.0)).phase == "done"
     # invalid estimates: after estimate_timeout the supervisor goes safe with neutral steering
     bad = estimate(valid=False)
-    assert sup.update(41.1, bad).phase == "done"
-    out = sup.update(41.1 + p.control.supervisor.estimate_timeout, bad)
+    t = t_out + 1.1
+    assert sup.update(t, bad).phase == "done"
+    out = sup.update(t + p.control.supervisor.estimate_timeout, bad)
     assert out.phase == "safe" and out.delta_ref == 0.0 and out.mode == ctl.MODE_NEUTRAL
-    assert sup.update(42.0, estimate()).phase == "done"  # resumes where it was
+    assert sup.update(t + 1.0, estimate()).phase == "done"  # resumes where it was
 
 
 def test_low_elevation_recovery_steers_up_and_releases_with_hysteresis():
@@ -210,6 +214,98 @@ def test_low_elevation_recovery_steers_up_and_releases_with_hysteresis():
     assert sup.update(0.2, estimate(r=80.0, phi=0.0, theta=0.3, gamma=0.0)).mode == (
         ctl.MODE_FIGURE_EIGHT
     )
+
+
+# --------------------------------------------------------------------------- transition
+NO_OP = replace_path(NO_FF, "control.transition.operating_point", "none")
+
+
+def _transition(params, design=None, **kw):
+    sup = ctl.Supervisor(params, design)
+    sup.reset(ctl.TRANSITION)
+    sup._started = True
+    return sup, sup.update(0.0, estimate(**kw))
+
+
+def test_transition_reel_in_follows_the_azimuth_on_the_wings_side():
+    tr = NO_OP.control.transition
+    a0, a1 = tr.reel_in_start_azimuth, tr.reel_in_full_azimuth  # 0.3, 1.5 rad
+    sup, out = _transition(NO_OP, r=150.0, phi=0.2, theta=0.5)
+    assert out.phase == "transition" and out.reel_in_scale == 0.0  # line held up to a0
+    assert sup.update(0.01, estimate(r=150.0, phi=0.9, theta=0.5)).reel_in_scale == (
+        pytest.approx((0.9 - a0) / (a1 - a0))  # 0.5: half-way up the ramp
+    )
+    assert sup.update(0.02, estimate(r=150.0, phi=1.52, theta=0.5)).reel_in_scale == 1.0
+    # right side: the same angle from the wind on that side
+    sup.side = -1.0
+    assert sup.update(0.03, estimate(r=150.0, phi=-0.9, theta=0.5)).reel_in_scale == (
+        pytest.approx(0.5)
+    )
+    # ... and the left side's angle counts as inside the window
+    assert sup.update(0.04, estimate(r=150.0, phi=0.9, theta=0.5)).reel_in_scale == 0.0
+
+
+def test_transition_steers_on_the_regularized_velocity_angle():
+    tr = NO_OP.control.transition
+    kw = dict(r=150.0, phi=1.0, theta=0.8, gamma=-2.0, gamma_r=1.2)
+    _, out = _transition(NO_OP, **kw)
+    g_ref = ctl.bearing(0.8, 1.0, 1.0, 0.5 * math.pi)  # target (theta_ref, phi_W + pi/2)
+    assert out.gamma_ref == pytest.approx(g_ref)
+    assert out.delta_ref == pytest.approx(tr.gain * (g_ref - 1.2))
+    # with feedback gamma the same state gives the (saturated) turn from gamma = -2
+    p = replace_path(NO_OP, "control.transition.feedback", "gamma")
+    _, out_g = _transition(p, **kw)
+    assert out_g.delta_ref == pytest.approx(min(1.0, tr.gain * ctl.wrap(g_ref + 2.0)))
+
+
+def test_operating_point_moves_the_transition_in_when_it_lies_nearer_the_wind():
+    base = ctl.design_elevation(NO_OP)
+    assert base.op_lengths == () and math.isnan(base.operating_azimuth(100.0))
+    # a hand-made design: the static wing at theta_ref sits 1.0 rad from the wind at 50 m and
+    # 1.2 rad at 150 m (as with a slow reel-in)
+    d = dataclasses.replace(base, op_lengths=(50.0, 150.0), op_azimuths=(1.0, 1.2))
+    assert d.operating_azimuth(100.0) == pytest.approx(1.1)
+    assert d.operating_azimuth(200.0) == pytest.approx(1.2)  # held beyond the points
+    sup = ctl.Supervisor(NO_FF, d)
+    tr = NO_FF.control.transition
+    target, a0, a1, done = sup._border(100.0)
+    assert target == pytest.approx(1.1) and a1 == pytest.approx(1.1)
+    assert done == pytest.approx(1.1 - tr.done_margin)
+    assert a0 == pytest.approx(min(tr.reel_in_start_azimuth, 0.55))
+    # an operating point beyond the border changes nothing
+    far = dataclasses.replace(base, op_lengths=(50.0, 150.0), op_azimuths=(2.0, 2.0))
+    assert ctl.Supervisor(NO_FF, far)._border(100.0) == (
+        tr.target_azimuth,
+        tr.reel_in_start_azimuth,
+        tr.reel_in_full_azimuth,
+        tr.done_azimuth,
+    )
+    # the paper's design point (W0 = 5 m/s, reel-in 2.5 m/s): static wing upwind of the border
+    op = ctl.design_elevation(PARAMS).operating_azimuth(150.0)
+    eq = steering_for_elevation(PARAMS, 1.0, 150.0, -2.5, 5.0)
+    assert op == pytest.approx(eq.phi) and op > 0.5 * math.pi
+
+
+def test_transition_ramp_limits_are_checked():
+    with pytest.raises(ConfigError, match="reel_in_start_azimuth.*below reel_in_full_azimuth"):
+        replace_path(PARAMS, "control.transition.reel_in_start_azimuth", 1.6)
+
+
+# --------------------------------------------------------------------------- reeling
+def test_transition_speed_moves_with_the_supervisors_ramp():
+    reel = Reeling(PARAMS)
+    rp = PARAMS.control.reeling
+    reel.update(0.0, "transition", 0.0, 300.0, 0.0)
+    assert reel.speed_ref == pytest.approx(rp.transition_speed)  # 0: the line held
+    # half-way up the ramp: towards transition_speed + 0.5 (retraction - transition) = -1.25
+    target = rp.transition_speed + 0.5 * (rp.retraction_speed - rp.transition_speed)
+    for k in range(1, 400):
+        out = reel.update(0.01 * k, "transition", 0.0, 300.0, 0.5)
+    assert out.speed_ref == pytest.approx(target)
+    assert out.mode == "transition_speed"
+    # the speed reference moves at the set acceleration, not in a jump
+    out = reel.update(4.0, "transition", 0.0, 300.0, 1.0)
+    assert out.speed_ref == pytest.approx(target - rp.acceleration * 0.01)
 
 
 # --------------------------------------------------------------------------- reeling
@@ -286,6 +382,23 @@ def test_three_full_cycles_fly(three_cycles):
 
 
 @pytest.mark.slow
+def test_retraction_starts_at_the_border_and_the_force_drops(three_cycles):
+    """The transition ends by its done condition (not the timeout) with the wing at the border,
+    so the retraction controller starts near its operating point, and the line force in
+    retraction is at most half of that in traction (the paper's experiments: a factor 2-3)."""
+    name, res = three_cycles
+    tr = res.params.control.transition
+    s = res.series
+    rel = np.abs(np.remainder(s["phi"] - s["phi_w"] + math.pi, 2 * math.pi) - math.pi)
+    starts = np.flatnonzero(np.diff((res.phase_names() == "retraction").astype(int)) == 1) + 1
+    assert len(starts) == 3
+    for c, i in zip(res.cycles, starts, strict=True):
+        assert c.transition_duration < tr.timeout, (name, c)
+        assert rel[i] > tr.done_azimuth - 0.1, (name, rel[i])
+        assert c.retraction_mean_force <= 0.5 * c.traction_mean_force, (name, c)
+
+
+@pytest.mark.slow
 def test_figure_eights_are_up_loops(three_cycles):
     """At the turning points of the figure-eights (phi_dot changes sign) the wing heads up."""
     _, res = three_cycles
@@ -314,7 +427,7 @@ def test_elevation_controller_returns_a_perturbed_wing_to_the_border():
 
 
 def test_nan_estimates_give_the_neutral_command_not_an_exception():
-    for field in ("phi", "theta", "r", "gamma", "theta_dot", "phi_w"):
+    for field in ("phi", "theta", "r", "gamma", "gamma_r", "theta_dot", "phi_w"):
         sup = ctl.Supervisor(NO_FF)
         out = sup.update(0.0, estimate(**{field: math.nan}))
         assert out.delta_ref == 0.0 and out.mode == ctl.MODE_NEUTRAL, field

@@ -59,8 +59,9 @@ control:
   theta_ref: 1.0
   traction: {gain: 0.224, launch_gain: 0.5, delta_max: 1.0, target_azimuth: 0.3, target_elevation: 0.45,
     target_reference_length: 50.0, target_elevation_slope: 0.002}
-  transition: {gain: 0.8, target_azimuth: 1.0, done_azimuth: 1.2, done_elevation_error: 0.2, done_speed: 3.0,
-    timeout: 30.0}
+  transition: {gain: 0.8, target_azimuth: 1.5707963267948966, feedback: gamma_r, reel_in_start_azimuth: 0.3,
+    reel_in_full_azimuth: 1.5, done_azimuth: 1.45, final_speed: 1.0, operating_point: equilibrium, done_margin: 0.1,
+    done_elevation_error: 0.2, done_speed: 3.0, timeout: 45.0}
   retraction:
     controller: elevation
     side: left
@@ -80,4 +81,4 @@ control:
   supervisor: {max_length: 150.0, min_length: 50.0, cycles: 3, min_elevation: 0.15, recovery_margin: 0.1,
     max_elevation: 1.35, overfly_azimuth: 2.2, overfly_stop_azimuth: 2.5, max_line_force: 2500.0, estimate_timeout: 0.5}
   reeling: {traction_coefficient: 0.0, torque_min: 20.0, torque_max: 400.0, retraction_mode: speed, retraction_speed: -2.5,
-    transition_speed: -1.0, retraction_torque: 30.0, speed_gain: 400.0, acceleration: 1.0, torque_rate: 400.0}
+    transition_speed: 0.0, retraction_torque: 30.0, speed_gain: 400.0, acceleration: 1.0, torque_rate: 400.0}

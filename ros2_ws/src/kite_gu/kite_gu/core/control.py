@@ -12,7 +12,10 @@ Controllers (``sec:Automatic_Retraction``, ``tab:control_params_Ctrl``):
   a switch the wing must turn *upwards* (through ``gamma = 0``): the error keeps the sign of the
   turn until the wing heads within 90 deg of the new target, which flies the up-loop
   figure-eights of ``fig:GeneralSystem``. Outside turns the error is wrapped to ``(-pi, pi]``.
-* **Transition**: the same law with one target at the border of the wind window.
+* **Transition**: the same law with one target at the border of the wind window, fed back on
+  the regularized velocity angle (the wing slows down there); the supervisor ramps the reel-in
+  up with the wing's angle from the wind (``reel_in_scale``), so the wing stays near a static
+  position on its way out, and hands over at the border (docs/control.md).
 * **Retraction, velocity angle** (``eqn:GA_Ref_Retract``, ``eqn:VelocityAngleCtrlLaw``):
   ``gamma_r_ref = sat(K_theta (theta_ref - theta) + pi/2)``, ``delta_ref = K_c (gamma_r_ref -
   gamma_r)``; mirrored on the right side.
@@ -138,20 +141,35 @@ class ElevationDesign:
     delta_eq: tuple[float, ...]
     c_theta: float
     note: str
+    op_lengths: tuple[float, ...] = ()
+    op_azimuths: tuple[float, ...] = ()
+    """where the transition hands over: azimuth from the wind ``phi - phi_W`` [rad] of the
+    static wing at ``theta_ref`` (left side) at the design wind and the transition's final
+    reel-in speed (the retraction's design speed, at least ``transition.final_speed``), at
+    the line lengths ``op_lengths`` [m]; empty if no static position exists there"""
 
     def feedforward(self, r: float) -> float:
         """``delta_eq`` at line length ``r`` [m], linear between the design lengths and held
         beyond them (plain Python: this runs every control period)."""
-        xs, ys = self.lengths, self.delta_eq
-        if not xs:
-            return 0.0
-        if r <= xs[0]:
-            return ys[0]
-        if r >= xs[-1]:
-            return ys[-1]
-        i = bisect.bisect_right(xs, r)
-        x0, x1 = xs[i - 1], xs[i]
-        return ys[i - 1] + (ys[i] - ys[i - 1]) * (r - x0) / (x1 - x0)
+        return _interp(self.lengths, self.delta_eq, r, 0.0)
+
+    def operating_azimuth(self, r: float) -> float:
+        """Azimuth from the wind [rad] of the retraction operating point at line length ``r``
+        [m] (left side; interpolated as :meth:`feedforward`), NaN if there is none."""
+        return _interp(self.op_lengths, self.op_azimuths, r, math.nan)
+
+
+def _interp(xs: tuple[float, ...], ys: tuple[float, ...], x: float, empty: float) -> float:
+    """``ys(x)`` linear between the points, held beyond them; ``empty`` without points."""
+    if not xs:
+        return empty
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    i = bisect.bisect_right(xs, x)
+    x0, x1 = xs[i - 1], xs[i]
+    return ys[i - 1] + (ys[i] - ys[i - 1]) * (x - x0) / (x1 - x0)
 
 
 def design_elevation(params: SystemParams) -> ElevationDesign:
@@ -176,8 +194,23 @@ def design_elevation(params: SystemParams) -> ElevationDesign:
     need_ff = (elevation and rp.feedforward == "equilibrium") or (
         not elevation and rp.velocity_angle_feedforward == "equilibrium"
     )
+    grid = np.linspace(sup.min_length, sup.max_length, 5)
+    op_lengths: tuple[float, ...] = ()
+    op_azimuths: tuple[float, ...] = ()
+    if c.transition.operating_point == "equilibrium":
+        op_speed = -max(abs(rp.design_reel_speed), c.transition.final_speed)
+        ls, az = [], []
+        for r in grid:
+            try:
+                eq = steering_for_elevation(
+                    params, c.theta_ref, float(r), op_speed, rp.design_wind_speed
+                )
+            except NoEquilibrium:
+                continue
+            ls.append(float(r))
+            az.append(float(wrap(eq.phi - params.wind.direction)))
+        op_lengths, op_azimuths = tuple(ls), tuple(az)
     if need_ff or (elevation and rp.gain_source == "lq"):
-        grid = np.linspace(sup.min_length, sup.max_length, 5)
         ls, ds = [], []
         for r in grid:
             try:
@@ -205,7 +238,7 @@ def design_elevation(params: SystemParams) -> ElevationDesign:
         note += f"LQ at r={rp.design_length} m, r_dot={rp.design_reel_speed} m/s, C={c_theta:.4f}"
     else:
         k1, k2 = sign * rp.k_sf[0], sign * rp.k_sf[1]
-    return ElevationDesign((k1, k2), lengths, deltas, c_theta, note)
+    return ElevationDesign((k1, k2), lengths, deltas, c_theta, note, op_lengths, op_azimuths)
 
 
 def _measured_c_theta(params: SystemParams) -> float:
@@ -253,15 +286,19 @@ class ControlOutput:
     cycle: int
     feedforward: float
     reel_in_scale: float = 1.0
-    """fraction of the set reel-in speed the reeling may use (< 1 while the wing overflies)"""
+    """reel-in speed setting for the reeling, 0-1: in retraction the fraction of the set reel-in
+    speed it may use (< 1 while the wing overflies); in the transition how far the speed
+    reference has moved from ``reeling.transition_speed`` (0) to ``reeling.retraction_speed``
+    (1) as the wing approaches the border"""
 
 
 class Supervisor:
     """Phase machine and steering controllers; see the module docstring.
 
     Phases: ``traction`` (figure-eights, line reeled out) until ``r >= max_length``, then
-    ``transition`` (target at the border) until ``side (phi - phi_W) > done_azimuth`` or the
-    timeout, then ``retraction`` (the configured controller, line reeled in) until
+    ``transition`` (target at the border, reel-in ramped up with the azimuth) until
+    ``side (phi - phi_W) > done_azimuth`` with ``theta`` near ``theta_ref`` and the wing slow,
+    or the timeout, then ``retraction`` (the configured controller, line reeled in) until
     ``r <= min_length``, then ``traction`` again; ``done`` after ``cycles`` cycles (the
     retraction controller keeps holding the wing). ``safe`` while the estimate has been invalid
     for longer than ``estimate_timeout``: neutral steering, and the reeling holds the line; the
@@ -321,17 +358,13 @@ class Supervisor:
             and est.phi_w == est.phi_w
             and est.r == est.r
             and est.gamma == est.gamma
+            and est.gamma_r == est.gamma_r
             and est.theta_dot == est.theta_dot
         )
         if self.phase == SAFE or not finite:  # nothing to steer by: neutral
             return self._out(t, MODE_NEUTRAL, 0.0, math.nan, math.nan, math.nan, math.nan, 0.0)
 
         phi_rel = wrap(est.phi - est.phi_w)
-        # Overfly protection: reeling in faster than the wind allows pushes the wing upwind
-        # past the GU; beyond overfly_azimuth the reel-in slows, down to zero at the stop angle.
-        a0, a1 = sup.overfly_azimuth, sup.overfly_stop_azimuth
-        past = self.side * phi_rel
-        self._reel_in_scale = min(1.0, max(0.0, (a1 - past) / (a1 - a0)))
         if not self._started:
             self._started = True
             self.phase_start = t
@@ -348,7 +381,7 @@ class Supervisor:
             self._enter(TRANSITION, t)
         elif self.phase == TRANSITION and (
             (
-                self.side * phi_rel > c.transition.done_azimuth
+                self.side * phi_rel > self._border(est.r)[3]
                 and abs(est.theta - c.theta_ref) < c.transition.done_elevation_error
                 and est.r * math.hypot(est.theta_dot, math.cos(est.theta) * est.phi_dot)
                 < c.transition.done_speed
@@ -364,6 +397,8 @@ class Supervisor:
                 self._enter(TRACTION, t)
                 self.launch = True
                 self.guidance.reset(phi_rel, est.gamma)
+
+        self._reel_in_scale = self._reel_in(phi_rel, est.r)
 
         # --- elevation recoveries -------------------------------------------------------------
         if self.recover == 0:
@@ -386,6 +421,45 @@ class Supervisor:
         if self.rp.controller == "velocity_angle":
             return self._velocity_angle(t, est, phi_rel)
         return self._elevation(t, est)
+
+    def _border(self, r: float) -> tuple[float, float, float, float]:
+        """Angles from the wind [rad] that shape the transition at line length ``r``: the
+        target, the start and the end of the reel-in ramp and the hand-over
+        (``control.transition``), each moved in to the retraction operating point
+        (:meth:`ElevationDesign.operating_azimuth`) where that lies nearer the wind."""
+        tr = self.c.transition
+        target, a0, a1, done = (
+            tr.target_azimuth,
+            tr.reel_in_start_azimuth,
+            tr.reel_in_full_azimuth,
+            tr.done_azimuth,
+        )
+        op = self.design.operating_azimuth(r) if tr.operating_point == "equilibrium" else math.nan
+        if op == op:
+            target, a1 = min(target, op), min(a1, op)
+            done = min(done, op - tr.done_margin)
+            a0 = min(a0, 0.5 * a1)
+        return target, a0, a1, done
+
+    def _reel_in(self, phi_rel: float, r: float) -> float:
+        """Where the reel-in speed stands, from the wing's angle from the wind on its side,
+        ``past = side (phi - phi_W)`` (0-1, see :attr:`ControlOutput.reel_in_scale`).
+
+        Transition: 0 up to ``reel_in_start_azimuth``, rising linearly to 1 at
+        ``reel_in_full_azimuth``. A static wing at ``theta_ref`` sits further out the faster the
+        line is reeled in (docs/control.md), so reeling in only as fast as the azimuth reached
+        allows keeps the wing near a static position instead of flying it crosswind.
+        Retraction (overfly protection): reeling in faster than the wind allows pushes the wing
+        upwind past the GU; beyond ``overfly_azimuth`` the reel-in slows, down to zero at
+        ``overfly_stop_azimuth``.
+        """
+        past = self.side * phi_rel
+        if self.phase == TRANSITION:
+            _, a0, a1, _ = self._border(r)
+            return min(1.0, max(0.0, (past - a0) / (a1 - a0)))
+        sup = self.c.supervisor
+        a0, a1 = sup.overfly_azimuth, sup.overfly_stop_azimuth
+        return min(1.0, max(0.0, (a1 - past) / (a1 - a0)))
 
     # ----------------------------------------------------------------------------------------
     def _out(self, t, mode, delta, gamma_ref, error, target_phi, target_theta, ff):
@@ -430,9 +504,10 @@ class Supervisor:
     def _transition(self, t: float, est: Estimate, phi_rel: float) -> ControlOutput:
         tr = self.c.transition
         theta_t = self.c.theta_ref
-        phi_t = est.phi_w + self.side * tr.target_azimuth
+        phi_t = est.phi_w + self.side * self._border(est.r)[0]
         g_ref = bearing(est.theta, est.phi, theta_t, phi_t)
-        e = wrap(g_ref - est.gamma)
+        g = est.gamma_r if tr.feedback == "gamma_r" else est.gamma
+        e = wrap(g_ref - g)
         delta = self._sat(tr.gain * e, self.c.traction.delta_max)
         return self._out(t, MODE_BORDER, delta, g_ref, e, phi_t, theta_t, 0.0)
 

@@ -546,20 +546,74 @@ class TransitionParams:
         source=_TUNED,
     )
     target_azimuth: float = param(
-        1.0,
+        math.pi / 2,
         "rad",
-        "target at phi_W + side * this azimuth and theta_ref (the wing climbs while it still "
-        "has apparent wind; the retraction controller takes it the rest of the way)",
+        "target at phi_W + side * this azimuth and theta_ref: the border of the wind window, "
+        "as in the paper's experiments",
         0.5,
+        2.5,
+        source="paper, sec:results (a new target point at the border of the wind window)",
+    )
+    feedback: str = choice(
+        "gamma_r",
+        ("gamma_r", "gamma"),
+        "velocity angle the bearing law feeds back: the regularized one (eqn:Gamma_reg), which "
+        "stays defined as the wing slows down at the border, or gamma (eqn:Gamma)",
+        source="paper, fig:GAvsGAreg_PwrCycle_SKPdata (gamma is undefined at the border)",
+    )
+    reel_in_start_azimuth: float = param(
+        0.3,
+        "rad",
+        "the line is reeled in at reeling.transition_speed while side * (phi - phi_W) is below "
+        "this, then ever faster ...",
+        0.0,
+        2.5,
+        source=_TUNED,
+    )
+    reel_in_full_azimuth: float = param(
+        1.5,
+        "rad",
+        "... up to reeling.retraction_speed at this angle from the wind (the reel-in speed "
+        "that holds a static wing moves it outwards, docs/control.md)",
+        0.0,
         2.5,
         source=_TUNED,
     )
     done_azimuth: float = param(
-        1.2,
+        1.45,
         "rad",
         "the retraction controller takes over once side * (phi - phi_W) exceeds this",
         0.3,
         2.5,
+        source=_TUNED,
+    )
+    final_speed: float = param(
+        1.0,
+        "m/s",
+        "the transition's reel-in ramp ends at the larger of this and the retraction speed "
+        "(|reeling.retraction_speed|): with a slower set reel-in the static wing at theta_ref "
+        "lies deep in the wind window, where the elevation controller cannot hold it "
+        "(docs/control.md)",
+        0.0,
+        20.0,
+        source=_TUNED,
+    )
+    operating_point: str = choice(
+        "equilibrium",
+        ("equilibrium", "none"),
+        "equilibrium: where the static wing at theta_ref sits at the retraction's design wind "
+        "and the ramp's final reel-in speed (equilibrium solver) is nearer the wind than the "
+        "border (slow reel-in, strong wind), the target, the end of the ramp and the hand-over "
+        "move there (done_margin short of it); none: the angles above as given",
+        source=_TUNED,
+    )
+    done_margin: float = param(
+        0.1,
+        "rad",
+        "with operating_point equilibrium: the hand-over comes this far short of the static "
+        "position's azimuth at the latest",
+        0.0,
+        1.0,
         source=_TUNED,
     )
     done_elevation_error: float = param(
@@ -580,7 +634,7 @@ class TransitionParams:
         source=_TUNED,
     )
     timeout: float = param(
-        30.0,
+        45.0,
         "s",
         "the retraction controller takes over after this long anyway",
         0.0,
@@ -790,9 +844,10 @@ class ReelingParams:
         source="paper, sec:results (2.5 m/s)",
     )
     transition_speed: float = param(
-        -1.0,
+        0.0,
         "m/s",
-        "reel-out speed reference during the transition (0: hold the line, < 0: reel in)",
+        "reel-out speed reference in the transition while the wing is inside "
+        "control.transition.reel_in_start_azimuth (0: hold the line, < 0: reel in)",
         -20.0,
         0.0,
         source=_TUNED,
@@ -1161,6 +1216,14 @@ def _retraction_rules(c: RetractionParams, path: str) -> None:
         )
 
 
+def _transition_rules(c: TransitionParams, path: str) -> None:
+    if not c.reel_in_start_azimuth < c.reel_in_full_azimuth:
+        raise ConfigError(
+            f"{path}reel_in_start_azimuth: {c.reel_in_start_azimuth} rad must be below "
+            f"reel_in_full_azimuth {c.reel_in_full_azimuth} rad"
+        )
+
+
 def _supervisor_rules(c: SupervisorParams, path: str) -> None:
     if not c.overfly_azimuth < c.overfly_stop_azimuth:
         raise ConfigError(
@@ -1213,6 +1276,7 @@ def _system_rules(s: SystemParams, path: str) -> None:
 _CROSS_RULES = {
     WingParams: _wing_rules,
     RetractionParams: _retraction_rules,
+    TransitionParams: _transition_rules,
     SupervisorParams: _supervisor_rules,
     ReelingParams: _reeling_rules,
     SystemParams: _system_rules,

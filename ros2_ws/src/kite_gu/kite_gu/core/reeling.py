@@ -7,10 +7,12 @@ Sign: the motor torque ``T_m > 0`` pulls the line in (brakes reel-out); reel-out
   a proportional speed loop: ``T_m = r_d F + k_v r_d (l_dot - l_dot_ref)``.
 * :class:`Reeling` is the torque reeling of a power cycle: in traction ``T_m = 4 Ccal r_d
   l_dot^2`` (``eqn:T_mot_opt``, reel-out near a third of the radial wind, Loyd) bounded to
-  ``[torque_min, torque_max]``; in the transition the line is held (speed reference ramped to
-  0); in retraction a constant torque or speed control to the set reel-in speed; in ``safe`` the
-  line is held. The speed reference moves at most ``acceleration`` and the torque command at
-  most ``torque_rate``, so a phase change never jerks the drum.
+  ``[torque_min, torque_max]``; in the transition speed control from ``transition_speed`` (the
+  line held by default) towards the retraction speed as the wing nears the border (the
+  supervisor's ``reel_in_scale``); in retraction a constant torque or speed control to the set
+  reel-in speed; in ``safe`` the line is held. The speed reference moves at most
+  ``acceleration`` and the torque command at most ``torque_rate``, so a phase change never jerks
+  the drum.
 """
 
 from __future__ import annotations
@@ -76,6 +78,8 @@ class Reeling:
         ccal = self.rp.traction_coefficient
         self.ccal = ccal if ccal > 0.0 else params.estimator.traction_coefficient()
         self.speed = SpeedControl(self.r_d, self.rp.speed_gain)
+        # end of the transition's reel-in ramp: the retraction speed, at least final_speed
+        self.final_speed = min(self.rp.retraction_speed, -params.control.transition.final_speed)
         self.reset()
 
     def reset(self) -> None:
@@ -88,8 +92,11 @@ class Reeling:
         self, t: float, phase: str, speed: float, force: float, reel_in_scale: float = 1.0
     ) -> ReelingOutput:
         """Torque command at time ``t`` [s] for the ``phase`` and the measured reel-out
-        ``speed`` [m/s] and line ``force`` [N]; ``reel_in_scale`` (0-1, from the supervisor's
-        overfly protection) scales the retraction speed. Non-finite measurements hold the last
+        ``speed`` [m/s] and line ``force`` [N]; ``reel_in_scale`` (0-1, from the supervisor,
+        :attr:`~kite_gu.core.control.ControlOutput.reel_in_scale`) scales the retraction speed
+        (overfly protection) and, in the transition, moves the speed reference from
+        ``transition_speed`` (0) to the retraction speed (1; at least
+        ``control.transition.final_speed``). Non-finite measurements hold the last
         command (the drum is never handed a NaN)."""
         rp = self.rp
         dt = 0.0 if self.t != self.t else max(0.0, t - self.t)
@@ -109,11 +116,12 @@ class Reeling:
             self.speed_ref = speed
             raw = rp.retraction_torque
         else:
+            scale = min(1.0, max(0.0, reel_in_scale)) if reel_in_scale == reel_in_scale else 1.0
             if phase == RETRACTION:
-                scale = min(1.0, max(0.0, reel_in_scale)) if reel_in_scale == reel_in_scale else 1.0
                 mode, target = "reel_in_speed", rp.retraction_speed * scale
             elif phase == TRANSITION:
-                mode, target = "transition_speed", rp.transition_speed
+                mode = "transition_speed"
+                target = rp.transition_speed + (self.final_speed - rp.transition_speed) * scale
             else:  # safe, done: hold the line
                 mode, target = ("hold" if phase in (SAFE, DONE) else phase), 0.0
             step = rp.acceleration * dt
