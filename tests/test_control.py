@@ -291,6 +291,25 @@ def test_transition_ramp_limits_are_checked():
         replace_path(PARAMS, "control.transition.reel_in_start_azimuth", 1.6)
 
 
+def test_velocity_angle_law_can_command_the_roll_that_holds_a_low_wing():
+    """At rest the regularized velocity angle is the wing's orientation; the climb command is
+    capped by gamma_min. It must reach the steering that holds the wing static (equilibrium
+    solver): with the old cap pi/2 - 0.8 it did not, and the wing sank at slow reel-in."""
+    p = replace_path(NO_FF, "control.retraction.controller", "velocity_angle")
+    for theta, r_dot in ((0.3, -0.5), (0.5, -0.5), (0.5, -1.0), (0.7, -1.0), (0.5, -2.5)):
+        eq = steering_for_elevation(p, theta, 150.0, r_dot, 5.0)
+        rel = eq.phi  # phi_W = 0
+        g_rest = math.atan2(math.sin(rel), math.sin(theta) * math.cos(rel))  # eqn:Gamma_reg
+        _, low = _retracting(p, theta=0.2, phi=rel, gamma_r=g_rest, r=150.0)
+        assert low.gamma_ref == pytest.approx(p.control.retraction.gamma_min)
+        assert low.delta_ref < eq.delta, (theta, r_dot, low.delta_ref, eq.delta)
+    old = replace_path(p, "control.retraction.gamma_min", 0.5 * math.pi - 0.8)
+    eq = steering_for_elevation(p, 0.5, 150.0, -0.5, 5.0)
+    g_rest = math.atan2(math.sin(eq.phi), math.sin(0.5) * math.cos(eq.phi))
+    _, low = _retracting(old, theta=0.2, phi=eq.phi, gamma_r=g_rest, r=150.0)
+    assert low.delta_ref > eq.delta  # the old cap cannot hold it
+
+
 # --------------------------------------------------------------------------- reeling
 def test_transition_speed_moves_with_the_supervisors_ramp():
     reel = Reeling(PARAMS)

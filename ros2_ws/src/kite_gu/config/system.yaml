@@ -67,7 +67,7 @@ control:
     side: left
     gain: 0.6
     k_theta: -2.5
-    gamma_min: 0.7707963267948965
+    gamma_min: 0.1
     gamma_max: 2.3707963267948964
     k_sf: [-1.4, -4.6]
     k_sf_convention: printed

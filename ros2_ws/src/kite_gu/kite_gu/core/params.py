@@ -676,9 +676,11 @@ class RetractionParams:
         source=PAPER_CTRL,
     )
     gamma_min: float = param(
-        math.pi / 2 - 0.8,
+        0.1,
         "rad",
-        "lower saturation of gamma_r_ref (left side; mirrored on the right)",
+        "lower saturation of gamma_r_ref (left side; mirrored on the right): the climb command; "
+        "at rest the law steers at most K_c (gamma_min - gamma_r), which must exceed the "
+        "steering that holds a low wing (docs/control.md)",
         0.0,
         math.pi,
         source=_TUNED,
