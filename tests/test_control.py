@@ -360,6 +360,27 @@ def test_hand_over_is_rate_limited_and_speed_ramps():
     assert held.torque == out.torque and held.mode == "hold_last"
 
 
+def test_overfly_slow_down_gives_way_as_the_line_slackens():
+    reel = Reeling(PARAMS)
+    rp = PARAMS.control.reeling
+    f_rel = rp.overfly_release_force  # 60 N
+
+    def settle(scale, force):
+        reel.reset()
+        for k in range(600):
+            out = reel.update(0.01 * k, "retraction", -1.0, force, scale)
+        return out.speed_ref
+
+    # loaded line: the supervisor's scale as given
+    assert settle(0.5, 2 * f_rel) == pytest.approx(0.5 * rp.retraction_speed)
+    # half the release force: half of the slow-down is released, 0.5 + 0.5 * 0.5 = 0.75
+    assert settle(0.5, 0.5 * f_rel) == pytest.approx(0.75 * rp.retraction_speed)
+    # slack line: the set reel-in speed
+    assert settle(0.5, 0.0) == pytest.approx(rp.retraction_speed)
+    # no slow-down asked: nothing to release
+    assert settle(1.0, 0.0) == pytest.approx(rp.retraction_speed)
+
+
 # --------------------------------------------------------------------------- metrics
 def test_cycle_metrics_hand_computed():
     t = np.arange(0.0, 20.0, 0.5)

@@ -854,6 +854,16 @@ class ReelingParams:
         0.0,
         source=_TUNED,
     )
+    overfly_release_force: float = param(
+        60.0,
+        "N",
+        "in retraction, the overfly protection's slow-down of the reel-in is released in "
+        "proportion as the line force falls below this (at 0 N the set speed again; 0: never): "
+        "reeling in slower takes the outward apparent wind from a wing upwind of the GU, which "
+        "then falls towards the GU and slackens the line (docs/control.md)",
+        0.0,
+        source=_TUNED,
+    )
     retraction_torque: float = param(
         30.0, "N m", "constant torque in retraction (torque mode)", 0.0, lo_open=True
     )

@@ -94,7 +94,8 @@ class Reeling:
         """Torque command at time ``t`` [s] for the ``phase`` and the measured reel-out
         ``speed`` [m/s] and line ``force`` [N]; ``reel_in_scale`` (0-1, from the supervisor,
         :attr:`~kite_gu.core.control.ControlOutput.reel_in_scale`) scales the retraction speed
-        (overfly protection) and, in the transition, moves the speed reference from
+        (overfly protection; the slow-down is released in proportion as the line force falls
+        below ``overfly_release_force``) and, in the transition, moves the speed reference from
         ``transition_speed`` (0) to the retraction speed (1; at least
         ``control.transition.final_speed``). Non-finite measurements hold the last
         command (the drum is never handed a NaN)."""
@@ -118,6 +119,12 @@ class Reeling:
         else:
             scale = min(1.0, max(0.0, reel_in_scale)) if reel_in_scale == reel_in_scale else 1.0
             if phase == RETRACTION:
+                # The overfly slow-down gives way as the line slackens: reeling in slower takes
+                # the outward apparent wind from a wing upwind of the GU, which then falls
+                # towards the GU faster than the line comes in.
+                f_rel = rp.overfly_release_force
+                if scale < 1.0 and f_rel > 0.0:
+                    scale += (1.0 - scale) * (1.0 - min(1.0, max(force, 0.0) / f_rel))
                 mode, target = "reel_in_speed", rp.retraction_speed * scale
             elif phase == TRANSITION:
                 mode = "transition_speed"
