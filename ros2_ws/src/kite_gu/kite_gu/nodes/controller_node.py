@@ -60,6 +60,7 @@ def state_values(out: ctl.ControlOutput, k: tuple[float, float]) -> tuple[float,
         k[0],
         k[1],
         float(ctl.PHASES.index(out.phase)),
+        out.reel_in_scale,
     )
 
 

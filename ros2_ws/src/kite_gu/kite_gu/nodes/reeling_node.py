@@ -2,7 +2,9 @@
 
 Answers every ``/gu/drums`` message with ``/gu/main_drum_cmd`` of the same stamp: the torque
 for the last phase received on ``/controller/phase`` (``traction`` until the first one arrives),
-the main drum's reel-out speed (``velocity[0]``) and the load-cell force (``effort[0]``). The
+the main drum's reel-out speed (``velocity[0]``), the load-cell force (``effort[0]``) and the
+supervisor's ``reel_in_scale`` from the last ``/controller/state`` (overfly protection,
+transition reel-in ramp; the set speeds until the first state arrives). The
 command is bounded and slew-rate limited by the core; a malformed message is refused and
 answered with the last command (the drum is never handed a NaN). ``/reeling/state`` carries the
 torque, the speed reference and the unbounded torque (the mode in ``header.frame_id``).
@@ -34,6 +36,9 @@ from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
 
 _DRUMS = fastmsg.JointReader(itf.DRUM_NAMES, (3, 3, 3))
+_N_CTRL = len(itf.CONTROLLER_NAMES)
+_CTRL = fastmsg.JointReader(itf.CONTROLLER_NAMES, (_N_CTRL, 0, 0))
+_SCALE = itf.CONTROLLER_NAMES.index("reel_in_scale")
 
 
 def state_values(out: ReelingOutput) -> tuple[float, float, float]:
@@ -62,6 +67,16 @@ class ReelingNode(KiteNode):
         self._cmd_wire = fastmsg.joint_wire(itf.MAIN_DRUM_NAMES, effort=1)
         self._state_wires = fastmsg.WireCache(_state_wire)
         self.create_subscription(String, itf.PHASE, self.guarded(self._on_phase), itf.LATCHED_QOS)
+        # the supervisor's reel-in setting (overfly protection, transition ramp); NaN until the
+        # first state arrives (the reeling then uses the set speeds)
+        self.reel_in_scale = math.nan
+        self.create_subscription(
+            JointState,
+            itf.CONTROLLER_STATE,
+            self.guarded(self._on_controller_state),
+            itf.STREAM_QOS,
+            raw=True,
+        )
         self.last: ReelingOutput | None = None
         # in lockstep, the drums once the command reaches the ground unit
         self._start_timer = fastmsg.when_connected(
@@ -85,6 +100,22 @@ class ReelingNode(KiteNode):
             self.diag_message = f"rejected phase {msg.data!r}"
             return
         self.phase = msg.data
+
+    def _on_controller_state(self, data: bytes) -> None:
+        r = _CTRL.read(data)
+        if r is None:
+            try:
+                msg = deserialize_message(data, JointState)
+            except Exception:  # noqa: BLE001 - whatever the decoder refuses is malformed
+                msg = None
+            if msg is None or tuple(msg.name) != itf.CONTROLLER_NAMES:
+                self.count("rejected controller states")
+                return
+            position = msg.position
+        else:
+            position = r[3]
+        if len(position) == _N_CTRL and math.isfinite(position[_SCALE]):
+            self.reel_in_scale = float(position[_SCALE])
 
     def _on_drums(self, data: bytes) -> None:
         r = _DRUMS.read(data)
@@ -119,7 +150,7 @@ class ReelingNode(KiteNode):
 
     def _answer(self, sec: int, nsec: int, t: float, speed: float, force: float) -> None:
         """The command stamped ``sec, nsec`` (the drums'), and the state."""
-        out = self.reel.update(t, self.phase, speed, force)
+        out = self.reel.update(t, self.phase, speed, force, self.reel_in_scale)
         self.last = out
         self._send(sec, nsec, out.torque)
         w = self._state_wires.get(out.mode)

@@ -75,6 +75,7 @@ CONTROLLER_NAMES = (
     "k1",  # elevation gains in use [m/rad]
     "k2",  # [m s/rad]
     "phase_code",  # index into control.PHASES
+    "reel_in_scale",  # 0-1, for the reeling: overfly protection, transition ramp
 )
 
 REELING_NAMES = ("torque_cmd", "speed_ref", "torque_unlimited")
