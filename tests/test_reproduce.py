@@ -163,3 +163,31 @@ def test_quick_mode_end_to_end(tmp_path):
         if float(r["x"]) == 2.5 and r["controller"] == "elevation"
     )
     assert float(row["error"]) == pytest.approx(cyc[0].retraction_tracking_error, rel=1e-12)
+
+
+def test_reel_in_forces_hand_computed():
+    """The reel-in measures beside the force-ratio claim, on a hand-made cycle."""
+    t = np.arange(10.0)
+    names = np.array(["traction"] * 4 + ["transition"] * 3 + ["retraction"] * 3)
+    force = np.array([400.0] * 4 + [600.0, 300.0, 300.0] + [100.0] * 3)
+    r_dot = np.array([1.0] * 4 + [0.0, -1.0, -1.0] + [-2.0] * 3)
+    phi = np.array([0.0] * 7 + [1.5, 1.6, 1.7])
+    series = {
+        "t": t,
+        "phase": np.array([runner.PHASE_CODE[n] for n in names], dtype=float),
+        "force": force,
+        "r_dot": r_dot,
+        "phi": phi,
+        "phi_w": np.zeros_like(t),
+    }
+    zeros = np.zeros_like(t)
+    cyc = metrics.cycle_metrics(t, names, zeros, phi, 100 + zeros, force, zeros, 1.0, 0.0)
+    m = reproduce.reel_in_forces(series, cyc)
+    assert cyc[0].traction_mean_force == 400.0
+    # time mean over transition and retraction: (600 + 2 * 300 + 3 * 100) / 6 = 250 N
+    assert m["transition_and_retraction_ratio"] == [pytest.approx(250.0 / 400.0)]
+    # per metre reeled in: (300 + 300 + 3 * 2 * 100) / (1 + 1 + 3 * 2) = 150 N
+    assert m["reel_in_weighted_ratio"] == [pytest.approx(150.0 / 400.0)]
+    assert m["transition_reel_in_m"] == [pytest.approx(2.0)]
+    assert m["retraction_reel_in_m"] == [pytest.approx(6.0)]
+    assert m["handover_azimuth_rad"] == [pytest.approx(1.5)]

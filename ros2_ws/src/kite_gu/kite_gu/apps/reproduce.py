@@ -188,20 +188,25 @@ def fly(overrides: Sequence[tuple[str, Any]], keep_series: bool = False) -> dict
     -------
     dict
         ``ended``, ``crashed``, ``t_end``, ``cycles`` (list of :class:`CycleMetrics`),
-        ``requested_cycles``, ``feedforward``, ``notes``, ``end_phase``, ``slack_samples``
+        ``requested_cycles``, ``feedforward``, ``feedforward_refused`` (the design point had no
+        equilibrium and the run was flown without), ``notes``, ``end_phase``, ``slack_samples``
         (samples with line force <= 0), ``min_force`` [N], ``side`` (+1 left, -1 right, NaN
-        if unknown) and ``series`` (if ``keep_series``).
+        if unknown), ``traction_time_s`` and ``traction_low_time_s`` (time in traction below
+        ``min_elevation + recovery_margin``, ``traction_low_elevation``: where the wing is in or
+        near the low-elevation recovery) and ``series`` (if ``keep_series``).
     """
     params = build_params(overrides)
     notes: list[str] = []
     rp = params.control.retraction
     # the feed-forward the selected controller actually uses
     feedforward = rp.feedforward if rp.controller == "elevation" else rp.velocity_angle_feedforward
+    refused = False
     try:
         res = runner.run(params, duration=run_duration(params))
     except ConfigError as exc:
         if feedforward == "none":
             raise
+        refused = True
         notes.append(f"design point refused ({exc}); flown with feedforward 'none'")
         key = "feedforward" if rp.controller == "elevation" else "velocity_angle_feedforward"
         params = replace_path(params, f"control.retraction.{key}", "none")
@@ -214,13 +219,21 @@ def fly(overrides: Sequence[tuple[str, Any]], keep_series: bool = False) -> dict
     phases = res.phase_names()
     side_cfg = params.control.retraction.side
     side = {"left": 1.0, "right": -1.0}.get(side_cfg, math.nan)
+    sup = params.control.supervisor
+    trac = phases == ctl.TRACTION
+    dt = np.diff(s["t"], prepend=s["t"][0]) if len(phases) else np.zeros(0)
+    low = sup.min_elevation + sup.recovery_margin
     out = {
+        "traction_time_s": float(np.sum(dt[trac])) if len(phases) else 0.0,
+        "traction_low_time_s": float(np.sum(dt[trac & (s["theta"] < low)])) if len(phases) else 0.0,
+        "traction_low_elevation": low,
         "ended": res.ended,
         "crashed": res.crashed,
         "t_end": res.t_end,
         "cycles": res.cycles,
         "requested_cycles": params.control.supervisor.cycles,
         "feedforward": feedforward,
+        "feedforward_refused": refused,
         "notes": notes,
         "end_phase": str(phases[-1]) if len(phases) else "",
         "slack_samples": int(np.count_nonzero(~(force > 0.0))),
@@ -395,6 +408,39 @@ def border_excursion(series: dict, cycles: list[CycleMetrics], side: float) -> l
     return out
 
 
+def reel_in_forces(series: dict, cycles: list[CycleMetrics]) -> dict:
+    """Per cycle, the line force over the whole reel-in (transition and retraction) relative
+    to the mean traction force: time mean, and mean per metre of line reeled in (samples
+    weighted by the reel-in speed); the line reeled in in each phase [m] and the azimuth from
+    the wind at the hand-over to the retraction controller (true angles) [rad]."""
+    f, rd = series["force"], series["r_dot"]
+    rel = np.abs(_wrap(series["phi"] - series["phi_w"]))
+    dt = np.diff(series["t"], prepend=series["t"][0])
+    out: dict[str, list[float]] = {
+        "transition_and_retraction_ratio": [],
+        "reel_in_weighted_ratio": [],
+        "transition_reel_in_m": [],
+        "retraction_reel_in_m": [],
+        "handover_azimuth_rad": [],
+    }
+    for c in cycles:
+        tr, re = _phase_mask(series, ctl.TRANSITION, c), _phase_mask(series, ctl.RETRACTION, c)
+        both = tr | re
+        ftr = c.traction_mean_force
+        w = np.where(both & (rd < 0.0), -rd, 0.0)
+        out["transition_and_retraction_ratio"].append(
+            float(np.mean(f[both])) / ftr if both.any() and ftr > 0 else math.nan
+        )
+        out["reel_in_weighted_ratio"].append(
+            float(np.sum(f * w) / np.sum(w)) / ftr if np.sum(w) > 0 and ftr > 0 else math.nan
+        )
+        out["transition_reel_in_m"].append(float(np.sum(np.where(tr & (rd < 0), -rd, 0) * dt)))
+        out["retraction_reel_in_m"].append(float(np.sum(np.where(re & (rd < 0), -rd, 0) * dt)))
+        i = np.flatnonzero(re)
+        out["handover_azimuth_rad"].append(float(rel[i[0]]) if i.size else math.nan)
+    return out
+
+
 def scenario_claims(results: dict, plan: Plan) -> list[dict]:
     """Claims of the ``sec:results`` scenario, per controller, and the comparison."""
     out = []
@@ -480,6 +526,7 @@ def scenario_claims(results: dict, plan: Plan) -> list[dict]:
             for x in cyc
         ]
         ok = len(ratio) == n_req and all(q <= FORCE_RATIO_LIMIT for q in ratio)
+        reel = reel_in_forces(r["series"], cyc)
         out.append(
             claim(
                 f"{pre}.retraction_force_ratio",
@@ -491,10 +538,18 @@ def scenario_claims(results: dict, plan: Plan) -> list[dict]:
                     "ratio": ratio,
                     "traction_mean_force_N": [x.traction_mean_force for x in cyc],
                     "retraction_mean_force_N": [x.retraction_mean_force for x in cyc],
+                    **reel,
                 },
                 ok,
-                f"ratio per cycle {_fmt(ratio, '{:.2f}')}",
-                "" if ok else "not tuned: reported as measured",
+                f"ratio per cycle {_fmt(ratio, '{:.2f}')} (transition + retraction "
+                f"{_fmt(reel['transition_and_retraction_ratio'], '{:.2f}')}, per metre reeled "
+                f"in {_fmt(reel['reel_in_weighted_ratio'], '{:.2f}')})",
+                "the retraction phase starts when the transition hands the wing over at the "
+                "border (the paper's experiments: a transient flight to the border, then the "
+                "retraction controller); measured beside the criterion: the mean force over "
+                "transition and retraction together, the force per metre of line reeled in over "
+                "both (integral of F |r_dot| over the reel-in / its length) and the line reeled "
+                "in in each phase" + ("" if ok else "; not tuned: reported as measured"),
             )
         )
         if cyc:
@@ -568,6 +623,13 @@ def sweep_rows(results: dict, kind: str, xs: Sequence[float], vmax: dict) -> lis
             end = ""
             if r["crashed"]:
                 end = f"{r['ended']} in phase {r['end_phase']} at t={r['t_end']:.1f} s"
+                if r["end_phase"] == ctl.TRACTION and r["traction_time_s"] > 0.0:
+                    end += (
+                        f" (the wing spent {r['traction_low_time_s']:.0f} of "
+                        f"{r['traction_time_s']:.0f} s of traction below "
+                        f"{r['traction_low_elevation']:.2f} rad, in or near the low-elevation "
+                        "recovery: the figure-eights are not sustained at this wind speed)"
+                    )
             elif not complete:
                 end = f"incomplete: ended '{r['ended']}' in phase {r['end_phase']}"
             if end:
@@ -581,6 +643,7 @@ def sweep_rows(results: dict, kind: str, xs: Sequence[float], vmax: dict) -> lis
                     "crashed": r["crashed"],
                     "complete": complete,
                     "feedforward": r["feedforward"],
+                    "feedforward_refused": r["feedforward_refused"],
                     "wind_speed": wind,
                     "reel_in_speed": reel,
                     "max_reel_in_speed": vmax[wind],
@@ -618,7 +681,7 @@ def sweep_claims(rows: list[dict], kind: str) -> list[dict]:
             )
         passed = el["complete"] and va["complete"] and el["error"] < va["error"]
         for row in (el, va):
-            if row["feedforward"] == "none":
+            if row["feedforward_refused"]:
                 reasons.append(
                     f"{row['controller']} flown without feed-forward (no equilibrium at the "
                     "design point)"
@@ -825,6 +888,7 @@ def turbulence_rows(results: dict, plan: Plan) -> list[dict]:
                     if cyc
                     else math.nan,
                     "feedforward": r["feedforward"],
+                    "feedforward_refused": r["feedforward_refused"],
                     "cycles": cyc,
                 }
             )
