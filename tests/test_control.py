@@ -229,17 +229,17 @@ def _transition(params, design=None, **kw):
 
 def test_transition_reel_in_follows_the_azimuth_on_the_wings_side():
     tr = NO_OP.control.transition
-    a0, a1 = tr.reel_in_start_azimuth, tr.reel_in_full_azimuth  # 0.3, 1.5 rad
+    a0, a1 = tr.reel_in_start_azimuth, tr.reel_in_full_azimuth  # 0.3, 1.4 rad
     sup, out = _transition(NO_OP, r=150.0, phi=0.2, theta=0.5)
     assert out.phase == "transition" and out.reel_in_scale == 0.0  # line held up to a0
     assert sup.update(0.01, estimate(r=150.0, phi=0.9, theta=0.5)).reel_in_scale == (
-        pytest.approx((0.9 - a0) / (a1 - a0))  # 0.5: half-way up the ramp
+        pytest.approx((0.9 - a0) / (a1 - a0))  # 0.6 / 1.1 of the way up the ramp
     )
     assert sup.update(0.02, estimate(r=150.0, phi=1.52, theta=0.5)).reel_in_scale == 1.0
     # right side: the same angle from the wind on that side
     sup.side = -1.0
     assert sup.update(0.03, estimate(r=150.0, phi=-0.9, theta=0.5)).reel_in_scale == (
-        pytest.approx(0.5)
+        pytest.approx((0.9 - a0) / (a1 - a0))
     )
     # ... and the left side's angle counts as inside the window
     assert sup.update(0.04, estimate(r=150.0, phi=0.9, theta=0.5)).reel_in_scale == 0.0
@@ -249,13 +249,28 @@ def test_transition_steers_on_the_regularized_velocity_angle():
     tr = NO_OP.control.transition
     kw = dict(r=150.0, phi=1.0, theta=0.8, gamma=-2.0, gamma_r=1.2)
     _, out = _transition(NO_OP, **kw)
-    g_ref = ctl.bearing(0.8, 1.0, 1.0, 0.5 * math.pi)  # target (theta_ref, phi_W + pi/2)
+    # target at theta_ref, target_lead (0.3 rad) ahead of the wing: phi_W + 1.3
+    assert out.target_phi == pytest.approx(1.0 + tr.target_lead)
+    g_ref = ctl.bearing(0.8, 1.0, 1.0, 1.0 + tr.target_lead)
     assert out.gamma_ref == pytest.approx(g_ref)
     assert out.delta_ref == pytest.approx(tr.gain * (g_ref - 1.2))
     # with feedback gamma the same state gives the (saturated) turn from gamma = -2
     p = replace_path(NO_OP, "control.transition.feedback", "gamma")
     _, out_g = _transition(p, **kw)
     assert out_g.delta_ref == pytest.approx(min(1.0, tr.gain * ctl.wrap(g_ref + 2.0)))
+    # the lead never takes the target past the border; without a lead the target is there
+    _, near = _transition(NO_OP, **{**kw, "phi": 1.4})
+    assert near.target_phi == pytest.approx(0.5 * math.pi)
+    p0 = replace_path(NO_OP, "control.transition.target_lead", 0.0)
+    _, fixed = _transition(p0, **kw)
+    assert fixed.target_phi == pytest.approx(0.5 * math.pi)
+    # right side: mirrored
+    sup = ctl.Supervisor(NO_OP)
+    sup.reset(ctl.TRANSITION)
+    sup._started, sup.side = True, -1.0
+    right = sup.update(0.0, estimate(**{**kw, "phi": -1.0, "gamma_r": -1.2}))
+    assert right.target_phi == pytest.approx(-1.0 - tr.target_lead)
+    assert right.delta_ref == pytest.approx(-out.delta_ref)
 
 
 def test_operating_point_moves_the_transition_in_when_it_lies_nearer_the_wind():

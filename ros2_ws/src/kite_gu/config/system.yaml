@@ -59,8 +59,8 @@ control:
   theta_ref: 1.0
   traction: {gain: 0.224, launch_gain: 0.5, delta_max: 1.0, target_azimuth: 0.3, target_elevation: 0.45,
     target_reference_length: 50.0, target_elevation_slope: 0.002}
-  transition: {gain: 0.8, target_azimuth: 1.5707963267948966, feedback: gamma_r, reel_in_start_azimuth: 0.3,
-    reel_in_full_azimuth: 1.5, done_azimuth: 1.45, final_speed: 1.0, operating_point: equilibrium, done_margin: 0.1,
+  transition: {gain: 0.8, target_azimuth: 1.5707963267948966, target_lead: 0.3, feedback: gamma_r, reel_in_start_azimuth: 0.3,
+    reel_in_full_azimuth: 1.4, done_azimuth: 1.45, final_speed: 1.5, operating_point: equilibrium, done_margin: 0.1,
     done_elevation_error: 0.2, done_speed: 3.0, timeout: 45.0}
   retraction:
     controller: elevation

@@ -504,7 +504,12 @@ class Supervisor:
     def _transition(self, t: float, est: Estimate, phi_rel: float) -> ControlOutput:
         tr = self.c.transition
         theta_t = self.c.theta_ref
-        phi_t = est.phi_w + self.side * self._border(est.r)[0]
+        # a target point at most target_lead ahead of the wing: it climbs to theta_ref first
+        # (less radial wind up there, a smaller line force), then moves out along theta_ref
+        target = self._border(est.r)[0]
+        if tr.target_lead > 0.0:
+            target = min(target, self.side * phi_rel + tr.target_lead)
+        phi_t = est.phi_w + self.side * target
         g_ref = bearing(est.theta, est.phi, theta_t, phi_t)
         g = est.gamma_r if tr.feedback == "gamma_r" else est.gamma
         e = wrap(g_ref - g)

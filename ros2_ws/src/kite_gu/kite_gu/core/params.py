@@ -554,6 +554,17 @@ class TransitionParams:
         2.5,
         source="paper, sec:results (a new target point at the border of the wind window)",
     )
+    target_lead: float = param(
+        0.3,
+        "rad",
+        "the target sits at most this far ahead of the wing's own angle from the wind (never "
+        "beyond target_azimuth): the wing climbs to theta_ref first, where the wind has a "
+        "smaller radial part and the line force is lower, then moves out along theta_ref "
+        "(0: the fixed target)",
+        0.0,
+        2.5,
+        source=_TUNED,
+    )
     feedback: str = choice(
         "gamma_r",
         ("gamma_r", "gamma"),
@@ -571,7 +582,7 @@ class TransitionParams:
         source=_TUNED,
     )
     reel_in_full_azimuth: float = param(
-        1.5,
+        1.4,
         "rad",
         "... up to reeling.retraction_speed at this angle from the wind (the reel-in speed "
         "that holds a static wing moves it outwards, docs/control.md)",
@@ -588,7 +599,7 @@ class TransitionParams:
         source=_TUNED,
     )
     final_speed: float = param(
-        1.0,
+        1.5,
         "m/s",
         "the transition's reel-in ramp ends at the larger of this and the retraction speed "
         "(|reeling.retraction_speed|): with a slower set reel-in the static wing at theta_ref "
