@@ -62,14 +62,15 @@ control:
   theta_ref: 1.0
   traction: {gain: 0.224, launch_gain: 0.5, delta_max: 1.0, target_azimuth: 0.3, target_elevation: 0.45,
     target_reference_length: 50.0, target_elevation_slope: 0.002}
-  transition: {gain: 0.8, target_azimuth: 1.0, done_azimuth: 1.2, done_elevation_error: 0.2, done_speed: 3.0,
-    timeout: 30.0}
+  transition: {gain: 0.8, target_azimuth: 1.5707963267948966, target_lead: 0.3, feedback: gamma_r, reel_in_start_azimuth: 0.3,
+    reel_in_full_azimuth: 1.4, done_azimuth: 1.45, final_speed: 1.5, operating_point: equilibrium, done_margin: 0.1,
+    done_elevation_error: 0.2, done_speed: 3.0, timeout: 45.0}
   retraction:
     controller: elevation
     side: left
     gain: 0.6
     k_theta: -2.5
-    gamma_min: 0.7707963267948965
+    gamma_min: 0.1
     gamma_max: 2.3707963267948964
     k_sf: [-1.4, -4.6]
     k_sf_convention: printed
@@ -84,4 +85,5 @@ control:
     max_elevation: 1.35, overfly_azimuth: 2.2, overfly_stop_azimuth: 2.5, max_line_force: 2500.0, estimate_timeout: 0.5,
     input_timeout_wall: 1.0}
   reeling: {traction_coefficient: 0.0, torque_min: 20.0, torque_max: 400.0, retraction_mode: speed, retraction_speed: -2.5,
-    transition_speed: -1.0, retraction_torque: 30.0, speed_gain: 400.0, acceleration: 1.0, torque_rate: 400.0}
+    transition_speed: 0.0, overfly_release_force: 60.0, retraction_torque: 30.0, speed_gain: 400.0, acceleration: 1.0,
+    torque_rate: 400.0}

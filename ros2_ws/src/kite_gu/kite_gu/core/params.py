@@ -595,20 +595,85 @@ class TransitionParams:
         source=_TUNED,
     )
     target_azimuth: float = param(
-        1.0,
+        math.pi / 2,
         "rad",
-        "target at phi_W + side * this azimuth and theta_ref (the wing climbs while it still "
-        "has apparent wind; the retraction controller takes it the rest of the way)",
+        "target at phi_W + side * this azimuth and theta_ref: the border of the wind window, "
+        "as in the paper's experiments",
         0.5,
+        2.5,
+        source="paper, sec:results (a new target point at the border of the wind window)",
+    )
+    target_lead: float = param(
+        0.3,
+        "rad",
+        "the target sits at most this far ahead of the wing's own angle from the wind (never "
+        "beyond target_azimuth): the wing climbs to theta_ref first, where the wind has a "
+        "smaller radial part and the line force is lower, then moves out along theta_ref "
+        "(0: the fixed target)",
+        0.0,
+        2.5,
+        source=_TUNED,
+    )
+    feedback: str = choice(
+        "gamma_r",
+        ("gamma_r", "gamma"),
+        "velocity angle the bearing law feeds back: the regularized one (eqn:Gamma_reg), which "
+        "stays defined as the wing slows down at the border, or gamma (eqn:Gamma)",
+        source="paper, fig:GAvsGAreg_PwrCycle_SKPdata (gamma is undefined at the border)",
+    )
+    reel_in_start_azimuth: float = param(
+        0.3,
+        "rad",
+        "the line is reeled in at reeling.transition_speed while side * (phi - phi_W) is below "
+        "this, then ever faster ...",
+        0.0,
+        2.5,
+        source=_TUNED,
+    )
+    reel_in_full_azimuth: float = param(
+        1.4,
+        "rad",
+        "... up to reeling.retraction_speed at this angle from the wind (the reel-in speed "
+        "that holds a static wing moves it outwards, docs/control.md)",
+        0.0,
         2.5,
         source=_TUNED,
     )
     done_azimuth: float = param(
-        1.2,
+        1.45,
         "rad",
         "the retraction controller takes over once side * (phi - phi_W) exceeds this",
         0.3,
         2.5,
+        source=_TUNED,
+    )
+    final_speed: float = param(
+        1.5,
+        "m/s",
+        "the transition's reel-in ramp ends at the larger of this and the retraction speed "
+        "(|reeling.retraction_speed|): with a slower set reel-in the static wing at theta_ref "
+        "lies deep in the wind window, where the elevation controller cannot hold it "
+        "(docs/control.md)",
+        0.0,
+        20.0,
+        source=_TUNED,
+    )
+    operating_point: str = choice(
+        "equilibrium",
+        ("equilibrium", "none"),
+        "equilibrium: where the static wing at theta_ref sits at the retraction's design wind "
+        "and the ramp's final reel-in speed (equilibrium solver) is nearer the wind than the "
+        "border (slow reel-in, strong wind), the target, the end of the ramp and the hand-over "
+        "move there (done_margin short of it); none: the angles above as given",
+        source=_TUNED,
+    )
+    done_margin: float = param(
+        0.1,
+        "rad",
+        "with operating_point equilibrium: the hand-over comes this far short of the static "
+        "position's azimuth at the latest",
+        0.0,
+        1.0,
         source=_TUNED,
     )
     done_elevation_error: float = param(
@@ -629,7 +694,7 @@ class TransitionParams:
         source=_TUNED,
     )
     timeout: float = param(
-        30.0,
+        45.0,
         "s",
         "the retraction controller takes over after this long anyway",
         0.0,
@@ -671,9 +736,11 @@ class RetractionParams:
         source=PAPER_CTRL,
     )
     gamma_min: float = param(
-        math.pi / 2 - 0.8,
+        0.1,
         "rad",
-        "lower saturation of gamma_r_ref (left side; mirrored on the right)",
+        "lower saturation of gamma_r_ref (left side; mirrored on the right): the climb command; "
+        "at rest the law steers at most K_c (gamma_min - gamma_r), which must exceed the "
+        "steering that holds a low wing (docs/control.md)",
         0.0,
         math.pi,
         source=_TUNED,
@@ -848,10 +915,21 @@ class ReelingParams:
         source="paper, sec:results (2.5 m/s)",
     )
     transition_speed: float = param(
-        -1.0,
+        0.0,
         "m/s",
-        "reel-out speed reference during the transition (0: hold the line, < 0: reel in)",
+        "reel-out speed reference in the transition while the wing is inside "
+        "control.transition.reel_in_start_azimuth (0: hold the line, < 0: reel in)",
         -20.0,
+        0.0,
+        source=_TUNED,
+    )
+    overfly_release_force: float = param(
+        60.0,
+        "N",
+        "in retraction, the overfly protection's slow-down of the reel-in is released in "
+        "proportion as the line force falls below this (at 0 N the set speed again; 0: never): "
+        "reeling in slower takes the outward apparent wind from a wing upwind of the GU, which "
+        "then falls towards the GU and slackens the line (docs/control.md)",
         0.0,
         source=_TUNED,
     )
@@ -1264,6 +1342,14 @@ def _fault_rules(f: FaultSpec, path: str) -> None:
         raise ConfigError(f"{path}value: limit needs a torque bound > 0 N m, got {f.value!r}")
 
 
+def _transition_rules(c: TransitionParams, path: str) -> None:
+    if not c.reel_in_start_azimuth < c.reel_in_full_azimuth:
+        raise ConfigError(
+            f"{path}reel_in_start_azimuth: {c.reel_in_start_azimuth} rad must be below "
+            f"reel_in_full_azimuth {c.reel_in_full_azimuth} rad"
+        )
+
+
 def _supervisor_rules(c: SupervisorParams, path: str) -> None:
     if not c.overfly_azimuth < c.overfly_stop_azimuth:
         raise ConfigError(
@@ -1317,6 +1403,7 @@ _CROSS_RULES = {
     FaultSpec: _fault_rules,
     WingParams: _wing_rules,
     RetractionParams: _retraction_rules,
+    TransitionParams: _transition_rules,
     SupervisorParams: _supervisor_rules,
     ReelingParams: _reeling_rules,
     SystemParams: _system_rules,

@@ -73,6 +73,7 @@ def state_values(out: ctl.ControlOutput, k: tuple[float, float]) -> tuple[float,
         k[0],
         k[1],
         float(ctl.PHASES.index(out.phase)),
+        out.reel_in_scale,
     )
 
 
@@ -191,8 +192,8 @@ class ControllerNode(KiteNode):
             self.get_logger().info(f"phase: {phase}")
 
     def _publish_scale(self, scale: float) -> None:
-        """The overfly protection's reel-in scale, on change (the reeling node applies it)."""
-        if scale == self._scale or (abs(scale - self._scale) < 1e-3 and scale not in (0.0, 1.0)):
+        """The supervisor's reel-in scale, whenever it changes (the reeling node applies it)."""
+        if scale == self._scale or (scale != scale and self._scale != self._scale):
             return
         self._scale = scale
         self.pub_scale.publish(Float64(data=float(scale)))
@@ -247,6 +248,10 @@ class ControllerNode(KiteNode):
         out = self.sup.update(est.t, est)
         self.last = out
         self._last_stamp = (sec, nsec)
+        # phase and reel-in scale before the command: the reeling uses them for the next drum
+        # sample, which the ground unit publishes only once this command has arrived
+        self._publish_phase(out.phase)
+        self._publish_scale(out.reel_in_scale)
         self._send(sec, nsec, out.delta_ref)
         k = self.sup.design.k
         w = self._state_wires.get(out.mode)
@@ -254,8 +259,6 @@ class ControllerNode(KiteNode):
             self.pub_state.publish(state_message(out, est.t, k))
         else:
             self.pub_state.publish(w.encode(*fastmsg.split_stamp(est.t), state_values(out, k)))
-        self._publish_phase(out.phase)
-        self._publish_scale(out.reel_in_scale)
         self.count("commands")
         if out.phase == ctl.SAFE:
             self.diag_level, self.diag_message = 1, "safe: estimate invalid"

@@ -36,6 +36,7 @@ from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
 
 _DRUMS = fastmsg.JointReader(itf.DRUM_NAMES, (3, 3, 3))
+_SCALE = itf.CONTROLLER_NAMES.index("reel_in_scale")
 
 
 def state_values(out: ReelingOutput) -> tuple[float, float, float]:
