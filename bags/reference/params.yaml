@@ -44,26 +44,30 @@ sim:
   startup_timeout: 20.0
   startup_subscribers: 0
   duration: 0.0
+  command_source_timeout: 1.0
   initial: {theta: 0.5, phi: 0.0, r: 50.0, theta_dot: 0.0, phi_dot: 0.0, r_dot: 0.0, delta: 0.0}
+  faults: []
 estimator: {angle_jerk_psd: 2.0, angle_noise_std: 0.0035, angle_rate_init_std: 1.0, angle_accel_init_std: 1.0,
   length_jerk_psd: 5.0, length_noise_std: 0.002, speed_noise_std: 0.02, length_rate_init_std: 2.0, length_accel_init_std: 2.0,
   c_fixed: 0.0, c_fallback: 0.05, line_angle_timeout: 0.1, drum_timeout: 0.1, load_cell_timeout: 0.1,
-  anemometer_timeout: 1.0, direction_source: anemometer, anemometer_time_constant: 10.0, anemometer_height: 5.0,
-  shear_exponent: 0.0, min_height: 0.5, air_density: 1.2, wing_area: 9.0, lift_coefficient: 0.8, efficiency: 3.5,
-  gravity_mass: 3.5, traction_window: 20.0, traction_min_samples: 300, traction_min_phi_spread: 0.1, traction_hold: 120.0}
+  anemometer_timeout: 1.0, wind_hold: 60.0, sync_timeout_wall: 0.02, input_timeout_wall: 1.0, direction_source: anemometer,
+  anemometer_time_constant: 10.0, anemometer_height: 5.0, shear_exponent: 0.0, min_height: 0.5, air_density: 1.2,
+  wing_area: 9.0, lift_coefficient: 0.8, efficiency: 3.5, gravity_mass: 3.5, traction_window: 20.0, traction_min_samples: 300,
+  traction_min_phi_spread: 0.1, traction_hold: 120.0}
 control:
   rate: 100.0
   theta_ref: 1.0
   traction: {gain: 0.224, launch_gain: 0.5, delta_max: 1.0, target_azimuth: 0.3, target_elevation: 0.45,
     target_reference_length: 50.0, target_elevation_slope: 0.002}
-  transition: {gain: 0.8, target_azimuth: 1.0, done_azimuth: 1.2, done_elevation_error: 0.2, done_speed: 3.0,
-    timeout: 30.0}
+  transition: {gain: 0.8, target_azimuth: 1.5707963267948966, target_lead: 0.3, feedback: gamma_r, reel_in_start_azimuth: 0.3,
+    reel_in_full_azimuth: 1.4, done_azimuth: 1.45, final_speed: 1.5, operating_point: equilibrium, done_margin: 0.1,
+    done_elevation_error: 0.2, done_speed: 3.0, timeout: 45.0}
   retraction:
     controller: elevation
     side: left
     gain: 0.6
     k_theta: -2.5
-    gamma_min: 0.7707963267948965
+    gamma_min: 0.1
     gamma_max: 2.3707963267948964
     k_sf: [-1.4, -4.6]
     k_sf_convention: printed
@@ -75,6 +79,8 @@ control:
     design_length: 150.0
     max_steering: 1.0
   supervisor: {max_length: 90, min_length: 50.0, cycles: 1, min_elevation: 0.15, recovery_margin: 0.1,
-    max_elevation: 1.35, overfly_azimuth: 2.2, overfly_stop_azimuth: 2.5, max_line_force: 2500.0, estimate_timeout: 0.5}
+    max_elevation: 1.35, overfly_azimuth: 2.2, overfly_stop_azimuth: 2.5, max_line_force: 2500.0, estimate_timeout: 0.5,
+    input_timeout_wall: 1.0}
   reeling: {traction_coefficient: 0.0, torque_min: 20.0, torque_max: 400.0, retraction_mode: speed, retraction_speed: -2.5,
-    transition_speed: -1.0, retraction_torque: 30.0, speed_gain: 400.0, acceleration: 1.0, torque_rate: 400.0}
+    transition_speed: 0.0, overfly_release_force: 60.0, retraction_torque: 30.0, speed_gain: 400.0, acceleration: 1.0,
+    torque_rate: 400.0}
