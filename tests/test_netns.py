@@ -147,7 +147,7 @@ def test_commands_and_samples_flow_again_after_the_cut(split):
         # Fast DDS repairs lost reliable samples at the writer's next heartbeat (3 s by default)
         assert back is not None and back < 10.0, (topic, side[topic])
     s = rep["sim_node"]
-    assert s["sim_time_at_end"] > s["sim_time_at_cut"] + 60.0, s
+    assert s["sim_time_at_end"] > s["sim_time_at_cut"] + 40.0, s  # the short cycle ends at ~67 s
     # after the recovery no further deadline was missed
     assert s["missed_after_recovery"] == 0, s
 

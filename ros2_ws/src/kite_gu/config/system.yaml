@@ -53,7 +53,7 @@ sim:
 estimator: {angle_jerk_psd: 2.0, angle_noise_std: 0.0035, angle_rate_init_std: 1.0, angle_accel_init_std: 1.0,
   length_jerk_psd: 5.0, length_noise_std: 0.002, speed_noise_std: 0.02, length_rate_init_std: 2.0, length_accel_init_std: 2.0,
   c_fixed: 0.0, c_fallback: 0.05, line_angle_timeout: 0.1, drum_timeout: 0.1, load_cell_timeout: 0.1,
-  anemometer_timeout: 1.0, wind_hold: 60.0, sync_timeout_wall: 0.02, input_timeout_wall: 1.0, direction_source: anemometer,
+  anemometer_timeout: 1.0, wind_hold: 60.0, sync_timeout_wall: 0.5, input_timeout_wall: 1.0, direction_source: anemometer,
   anemometer_time_constant: 10.0, anemometer_height: 5.0, shear_exponent: 0.0, min_height: 0.5, air_density: 1.2,
   wing_area: 9.0, lift_coefficient: 0.8, efficiency: 3.5, gravity_mass: 3.5, traction_window: 20.0, traction_min_samples: 300,
   traction_min_phi_spread: 0.1, traction_hold: 120.0}

@@ -1490,7 +1490,15 @@ def graph_result(run) -> dict:
     )
     return {
         "cycles": cycles,
-        "series": {"t": s["t"], "phase": s["phase_code"], "phi": s["phi"], "phi_w": s["phi_w"]},
+        # what scenario_claims reads (phases as codes, as the in-process series has them)
+        "series": {
+            "t": s["t"],
+            "phase": s["phase_code"],
+            "phi": s["phi"],
+            "phi_w": s["phi_w"],
+            "force": s["force"],
+            "r_dot": s["r_dot"],
+        },
         "ended": "cycles" if done.size else "incomplete",
         "t_end": float(s["t"][-1]) if s["t"].size else 0.0,
         "side": {"left": 1.0, "right": -1.0}.get(run.params.control.retraction.side, math.nan),

@@ -1097,14 +1097,16 @@ class EstimatorParams:
         "must not stop the crosswind flight (docs/faults.md)",
     )
     sync_timeout_wall: float = param(
-        0.02,
+        0.5,
         "s",
         "estimator_node: wall time a stamp waits for its line angles and drums before it is "
-        "estimated with what arrived (a sensor has dropped out)",
+        "estimated with what arrived; that stream then counts as dropped out and later stamps "
+        "do not wait for it until it is back",
         0.0,
         lo_open=True,
-        source="chosen: 100x the usual gap between the two topics of one step, short enough "
-        "that a dropout does not stall the lockstep",
+        source="chosen: far above the usual gap between the two topics of one step (tens of "
+        "microseconds) and the scheduling stalls of a loaded machine, so a late sample is not "
+        "taken for a dropout; paid once per dropout",
     )
     input_timeout_wall: float = param(
         1.0,

@@ -163,6 +163,7 @@ class EstimatorNode(KiteNode):
         self.phase = "traction"
         self._pending: dict[int, dict] = {}
         self._pending_wall: dict[int, float] = {}  # wall time the first sample of a stamp came
+        self._dropped: set[str] = set()  # streams given up on until their next sample
         self._sync_timer = self.create_timer(
             0.005, self.guarded(self._flush_stale), clock=self.steady
         )
@@ -272,6 +273,10 @@ class EstimatorNode(KiteNode):
         if ns <= self._last_ns:
             self.count("late_samples", len(samples))  # a stamp already estimated: too late
             return
+        # a stream that was given up on (a dropout) is back with this sample
+        for stream in ("angles", "drums"):
+            if stream in samples:
+                self._dropped.discard(stream)
         entry = self._pending.get(ns)
         if entry is None:
             self._pending[ns] = samples
@@ -279,21 +284,26 @@ class EstimatorNode(KiteNode):
         else:
             entry.update(samples)
         # An entry is estimated once it has both line angles and drums. Topics are delivered
-        # independently, so one stream may run a few stamps ahead; an incomplete entry is
-        # flushed only when MAX_PENDING newer stamps wait behind it (a stream has dropped out).
+        # independently, so one stream may run a few stamps ahead. An incomplete entry waits
+        # for its other stream (see _flush_stale), except while that stream is known to have
+        # dropped out, and at most until MAX_PENDING newer stamps wait behind it.
         while self._pending:
             oldest = min(self._pending)
             entry = self._pending[oldest]
-            if ("angles" in entry and "drums" in entry) or len(self._pending) > MAX_PENDING:
+            missing = {"angles", "drums"}.difference(entry)
+            if not missing or missing <= self._dropped or len(self._pending) > MAX_PENDING:
                 del self._pending[oldest]
                 del self._pending_wall[oldest]
+                if missing:
+                    self.count("incomplete_stamps")
                 self._update(oldest, entry)
             else:
                 break
 
     def _flush_stale(self) -> None:
         """Wall timer: a stamp that waited ``estimator.sync_timeout_wall`` for its other
-        stream is estimated with what it has (that stream has dropped out)."""
+        stream is estimated with what it has, and that stream counts as dropped out: later
+        stamps are estimated as soon as their present stream arrives, until it is back."""
         if not self._pending:
             return
         limit = time.monotonic() - self.params.estimator.sync_timeout_wall
@@ -303,6 +313,7 @@ class EstimatorNode(KiteNode):
                 break
             entry = self._pending.pop(oldest)
             del self._pending_wall[oldest]
+            self._dropped.update({"angles", "drums"}.difference(entry))
             self.count("incomplete_stamps")
             self._update(oldest, entry)
 

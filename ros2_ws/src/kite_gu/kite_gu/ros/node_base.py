@@ -257,11 +257,16 @@ class KiteNode(Node):
             try:
                 return fn(*args)
             except Exception as exc:  # noqa: BLE001 - a callback must never kill the node
+                if not self.context.ok():
+                    return None  # shutting down: publishers are gone, nothing to answer
                 self.count("callback_errors")
                 self.diag_level = _ERROR
                 self.diag_message = f"callback error: {exc!r}"
                 self.get_logger().error(f"{fn.__name__}: {exc!r}")
-                self.on_callback_error(exc)
+                try:
+                    self.on_callback_error(exc)
+                except Exception as again:  # noqa: BLE001 - the safe answer failed too
+                    self.get_logger().error(f"{fn.__name__}: no safe answer: {again!r}")
                 return None
 
         wrapper.__name__ = getattr(fn, "__name__", "callback")
