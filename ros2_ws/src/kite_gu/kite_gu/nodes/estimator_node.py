@@ -270,13 +270,14 @@ class EstimatorNode(KiteNode):
     # ------------------------------------------------------------------------- updates
     def _add(self, ns: int, samples: dict) -> None:
         """Queue the samples of one message (all of one stamp) and run the due updates."""
-        if ns <= self._last_ns:
-            self.count("late_samples", len(samples))  # a stamp already estimated: too late
-            return
-        # a stream that was given up on (a dropout) is back with this sample
+        # a stream that was given up on (a dropout) is back with this sample (even a late one:
+        # its next samples are waited for again)
         for stream in ("angles", "drums"):
             if stream in samples:
                 self._dropped.discard(stream)
+        if ns <= self._last_ns:
+            self.count("late_samples", len(samples))  # a stamp already estimated: too late
+            return
         entry = self._pending.get(ns)
         if entry is None:
             self._pending[ns] = samples
