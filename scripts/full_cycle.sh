@@ -132,18 +132,24 @@ stop_restarted() {  # nodes the monitor restarted (not children of this shell)
 stop_all() {
   stop_restarted
   local i
-  # stop in reverse start order, SIGTERM then SIGKILL (background jobs of a non-interactive
-  # shell start with SIGINT ignored, so SIGINT would not reach them)
+  # SIGTERM to every node but the recorder at once (one stopping alone would leave the others
+  # without input long enough for their watchdogs to report it), then to the recorder, which
+  # was started first and so hears everything; SIGKILL after 10 s. (Background jobs of a
+  # non-interactive shell start with SIGINT ignored, so SIGINT would not reach them.)
+  for (( i=${#pids[@]}-1; i>=1; i-- )); do
+    kill -CONT "${pids[$i]}" 2>/dev/null || true  # a node a fault stopped must hear the TERM
+    kill -TERM "${pids[$i]}" 2>/dev/null || true
+  done
   for (( i=${#pids[@]}-1; i>=0; i-- )); do
     local pid=${pids[$i]}
-    if kill -0 "$pid" 2>/dev/null; then
-      kill -CONT "$pid" 2>/dev/null || true  # a node a fault stopped must hear the TERM
+    if [[ $i -eq 0 ]] && kill -0 "$pid" 2>/dev/null; then
+      kill -CONT "$pid" 2>/dev/null || true
       kill -TERM "$pid" 2>/dev/null || true
-      for _ in $(seq 1 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-      if kill -0 "$pid" 2>/dev/null; then
-        echo "full_cycle: ${names[$i]} did not stop on SIGTERM; killing it" >&2
-        kill -KILL "$pid" 2>/dev/null || true
-      fi
+    fi
+    for _ in $(seq 1 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    if kill -0 "$pid" 2>/dev/null; then
+      echo "full_cycle: ${names[$i]} did not stop on SIGTERM; killing it" >&2
+      kill -KILL "$pid" 2>/dev/null || true
     fi
     local rc=0
     wait "$pid" 2>/dev/null || rc=$?
@@ -187,7 +193,7 @@ mon=$?
 set -e
 t1=$(date +%s.%N)
 
-# reverse start order: the recorder, started first, stops last and hears everything
+# the nodes first, all at once, then the recorder (started first), which hears everything
 stop_all
 trap - INT TERM
 
