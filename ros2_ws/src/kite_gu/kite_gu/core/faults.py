@@ -196,6 +196,7 @@ class FaultInjector:
 
     def __init__(self, faults: tuple[FaultSpec, ...], delta_max: float) -> None:
         self.faults = tuple(faults)
+        self._texts = [fault_text(f) for f in self.faults]  # sim_node asks every step
         self.delta_max = delta_max
         self._sensor = [f for f in self.faults if f.target not in ("steering", "main_drum")]
         self._steering = [f for f in self.faults if f.target == "steering"]
@@ -212,7 +213,9 @@ class FaultInjector:
 
     def active(self, t: float) -> list[str]:
         """Text of the faults active at ``t``."""
-        return [fault_text(f) for f in self.faults if self._active(f, t)]
+        return [
+            text for f, text in zip(self.faults, self._texts, strict=True) if self._active(f, t)
+        ]
 
     # ------------------------------------------------------------------------------ samples
     def measurements(self, meas: Measurements) -> Measurements:

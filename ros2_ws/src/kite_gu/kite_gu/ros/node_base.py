@@ -13,6 +13,7 @@ same way; a rejected change leaves the old value.
 
 from __future__ import annotations
 
+import array
 import dataclasses
 import math
 import os
@@ -279,8 +280,6 @@ class KiteNode(Node):
 def _plain(v: Any) -> Any:
     """A parameter value as the records take it: arrays (rclpy gives ``array.array``) as
     lists."""
-    import array
-
     if isinstance(v, (list, tuple, array.array)):
         return list(v)
     return v
