@@ -81,6 +81,38 @@ the gravity term ``g sin(theta_ref) / r`` (``C r k1 > g sin(theta_ref)`` is nece
 "r = 50 m, highest C" and "r = 150 m, lowest C" already have none). The lower wind bound is
 therefore 4.5 m/s (the paper's experiments: 4.6-5 m/s); lower winds need gain scheduling or
 other gains, and :func:`bounds_from_ranges` takes any ranges.
+
+Scheduled elevation loop (as flown)
+-----------------------------------
+The elevation controller flies ``K = kappa / C_hat`` (``control.retraction.elevation_gains =
+"scheduled"``) with ``C_hat = (F + m_g g sin(theta)) / (r m_i d_s)`` the plant gain of
+Proposition 1 from the measured line force (:func:`laws.measured_elevation_gain`), and an
+optional integral ``delta_I' = -(kappa_i / C_hat) dtheta``. With ``C_hat`` frozen, the
+normalized input ``u = C_hat delta`` turns ``eqn:Lin_CL_Sys_Pos`` into
+(:func:`scheduled_elevation_closed_loop`, state ``[dtheta, dtheta_dot, u_m, u_m_dot(, u_I)]``)::
+
+    [ 0                    1               0          0        (0)  ]
+    [ g sin(theta_ref)/r   -2 r_dot/r      rho K_d    0        (0)  ]
+    [ 0                    0               0          1        (0)  ]
+    [ -w^2 kappa_1         -w^2 kappa_2    -w^2       -2 z w   (w^2)]
+    [(-kappa_i              0               0          0         0) ]
+
+with ``rho = C / C_hat``: the only uncertain parameters are ``1/r``, ``r_dot/r`` and ``rho``,
+and ``A_cl`` is affine in them. The ``(1/r, r_dot/r)`` pairs of the box ``r x r_dot`` lie in
+the convex hull of the 4 corner images (argument of ``coords="scaled"`` above), ``rho`` is an
+independent interval: 8 vertices (:func:`scheduled_elevation_vertices`), with the integrator
+too (5 states). ``C_hat`` varying in time adds ``(C_hat'/C_hat) u`` terms that this frozen
+normalization leaves out. The load feed-forward ``delta_ff`` is a disturbance compensation, not
+part of the linear loop.
+
+``rho`` is measured, not assumed (:func:`measure_box`): at the static positions at
+``theta_ref`` of the nominal plant in a uniform wind (:func:`equilibrium.steering_for_elevation`
+on :func:`ground_view.design_plant`) over a grid of wind speed at the wing, line length and
+reel-in speed, ``C = -d theta_ddot / d delta`` by central differences and ``C_hat`` from the
+equilibrium's line force with the masses of :class:`control.NominalMasses`. The same points
+give the velocity-angle loop's ``K`` (``eqn:GammaDotLawCoeffs1`` with the equilibrium's
+``C_L``, ``E_eq`` and ``|W_a|``) and ``|W_a^p|`` (the tangential part of the apparent wind at
+the equilibrium). :mod:`kite_gu.core.certificate` builds the certificates from them.
 """
 
 from __future__ import annotations
@@ -99,6 +131,7 @@ from .params import (
     PAPER_SYS,
     ActuatorParams,
     EnvironmentParams,
+    SystemParams,
     WingParams,
     param,
     record,
@@ -597,3 +630,516 @@ def elevation_robust(
     b = bounds_from_ranges() if bounds is None else bounds
     verts = elevation_vertices(k1, k2, b, actuator, input_sign=input_sign, coords=coords)
     return quadratic_stability(verts, **kwargs)
+
+
+# --------------------------------------------------------------------------------------------
+# Scheduled elevation loop (K = kappa / C_hat), fixed gains with the integral
+# --------------------------------------------------------------------------------------------
+
+
+def scheduled_elevation_closed_loop(
+    kappa1: float,
+    kappa2: float,
+    inv_r: float,
+    r_dot_over_r: float,
+    rho: float,
+    theta_ref: float,
+    *,
+    kappa_i: float | None = None,
+    omega_cl: float = _ACT.omega_cl,
+    zeta_cl: float = _ACT.zeta_cl,
+    k_delta: float = _ACT.k_delta,
+    g: float = 9.81,
+) -> np.ndarray:
+    """``A_cl`` of the scheduled elevation loop in the normalized input ``u = C_hat delta``.
+
+    State ``[dtheta, dtheta_dot, u_m, u_m_dot]`` (``dtheta = theta_ref - theta``,
+    ``dtheta_dot = -theta_dot``, ``u_m = C_hat delta_m``), plus ``u_I = C_hat delta_I`` when
+    ``kappa_i`` is given (``None``: no integrator state; ``0.0`` keeps the state with zero
+    gain). Module docstring, section "Scheduled elevation loop".
+
+    Parameters
+    ----------
+    kappa1, kappa2 : float
+        Normalized gains ``kappa = C_hat K`` [1/s^2], [1/s] (``u_ref = u_I - kappa x'``).
+    inv_r : float
+        Inverse line length ``1/r`` [1/m].
+    r_dot_over_r : float
+        ``r_dot / r`` [1/s] (``< 0`` reeling in).
+    rho : float
+        ``C / C_hat`` [-]: true plant gain over the measured one.
+    theta_ref : float
+        Elevation reference [rad].
+    kappa_i : float or None
+        Normalized integral gain [1/s^3] of ``u_I' = -kappa_i dtheta``.
+    omega_cl, zeta_cl, k_delta : float
+        Actuator loop ``eqn:Actuation_dyn`` [rad/s], [-] and ``K_delta`` [-].
+    g : float
+        Gravitational acceleration [m/s^2].
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(4, 4)`` or ``(5, 5)`` closed-loop matrix [1/s per state unit].
+    """
+    n = 4 if kappa_i is None else 5
+    w2 = omega_cl**2
+    a = np.zeros((n, n))
+    a[0, 1] = 1.0
+    a[1, 0] = g * math.sin(theta_ref) * inv_r
+    a[1, 1] = -2.0 * r_dot_over_r
+    a[1, 2] = rho * k_delta
+    a[2, 3] = 1.0
+    a[3, :4] = (-w2 * kappa1, -w2 * kappa2, -w2, -2.0 * zeta_cl * omega_cl)
+    if kappa_i is not None:
+        a[3, 4] = w2
+        a[4, 0] = -kappa_i
+    return a
+
+
+def elevation_closed_loop_integral(
+    k1: float,
+    k2: float,
+    r: float,
+    r_dot: float,
+    c_theta: float,
+    theta_ref: float,
+    ki_over_c_hat: float,
+    *,
+    omega_cl: float = _ACT.omega_cl,
+    zeta_cl: float = _ACT.zeta_cl,
+    k_delta: float = _ACT.k_delta,
+    g: float = 9.81,
+) -> np.ndarray:
+    """:func:`elevation_closed_loop` (fixed gains, ``input_sign = +1``) with the integral
+    ``delta_I' = -(kappa_i / C_hat) dtheta`` as a fifth state ``delta_I`` [m].
+
+    ``ki_over_c_hat`` is ``kappa_i / C_hat`` [m/(rad s)]: the integral is normalized by the
+    measured plant gain with either schedule (:class:`control.ElevationDesign`).
+    """
+    base = elevation_closed_loop(
+        k1, k2, r, r_dot, c_theta, theta_ref, omega_cl, zeta_cl, k_delta, g, input_sign=1.0
+    )
+    a = np.zeros((5, 5))
+    a[:4, :4] = base
+    a[3, 4] = omega_cl**2
+    a[4, 0] = -ki_over_c_hat
+    return a
+
+
+@dataclass(frozen=True)
+class ScheduledBounds:
+    """Intervals ``(lo, hi)`` of the scheduled loop's uncertain quantities (SI units)."""
+
+    r: tuple[float, float]  # line length [m]
+    r_dot: tuple[float, float]  # reel speed [m/s], negative when reeling in
+    rho: tuple[float, float]  # C / C_hat [-]
+    theta_ref: float = 1.0
+    g: float = 9.81
+
+
+def scheduled_elevation_vertices(
+    kappa1: float,
+    kappa2: float,
+    bounds: ScheduledBounds,
+    actuator: ActuatorParams | None = None,
+    kappa_i: float | None = None,
+) -> Vertices:
+    """The 8 vertices of :func:`scheduled_elevation_closed_loop` over ``(1/r, r_dot/r, rho)``:
+    the corners of the box ``r x r_dot x rho`` mapped to these coordinates (module docstring).
+    Each parameter record holds ``r``, ``r_dot``, ``rho`` and the coordinates."""
+    _check_interval("r", *bounds.r)
+    _check_interval("r_dot", *bounds.r_dot)
+    _check_interval("rho", *bounds.rho)
+    act = ActuatorParams() if actuator is None else actuator
+    mats, pars = [], []
+    for r, rd, rho in itertools.product(bounds.r, bounds.r_dot, bounds.rho):
+        mats.append(
+            scheduled_elevation_closed_loop(
+                kappa1,
+                kappa2,
+                1.0 / r,
+                rd / r,
+                rho,
+                bounds.theta_ref,
+                kappa_i=kappa_i,
+                omega_cl=act.omega_cl,
+                zeta_cl=act.zeta_cl,
+                k_delta=act.k_delta,
+                g=bounds.g,
+            )
+        )
+        pars.append({"r": r, "r_dot": rd, "rho": rho, "inv_r": 1.0 / r, "r_dot_over_r": rd / r})
+    return Vertices(tuple(mats), tuple(pars))
+
+
+def fixed_elevation_vertices(
+    k1: float,
+    k2: float,
+    r: tuple[float, float],
+    r_dot: tuple[float, float],
+    c_r: tuple[float, float],
+    theta_ref: float,
+    *,
+    actuator: ActuatorParams | None = None,
+    g: float = 9.81,
+    kappa_i: float | None = None,
+    c_hat: tuple[float, float] | None = None,
+) -> Vertices:
+    """Vertices of the fixed-gain elevation loop (``input_sign = +1``) in the ``"scaled"``
+    coordinates: corners of ``r x r_dot x c_r`` (``C = c_r / r``), 8 vertices.
+
+    With ``kappa_i`` the integral state is added and ``1 / C_hat`` (``c_hat`` its interval
+    [1/(m s^2)]) is a fourth, independent coordinate: ``A_cl`` is affine in it, so the hull of
+    the product of the 8 points with the 2 ends of ``1 / C_hat`` covers the set (16 vertices).
+    """
+    act = ActuatorParams() if actuator is None else actuator
+    kw = {"omega_cl": act.omega_cl, "zeta_cl": act.zeta_cl, "k_delta": act.k_delta, "g": g}
+    mats, pars = [], []
+    for rr, rd, cr in itertools.product(r, r_dot, c_r):
+        base = {"r": rr, "r_dot": rd, "c_r": cr, "c_theta": cr / rr}
+        if kappa_i is None:
+            mats.append(elevation_closed_loop(k1, k2, rr, rd, cr / rr, theta_ref, **kw))
+            pars.append(base)
+            continue
+        if c_hat is None:
+            raise ValueError("kappa_i needs the interval of C_hat")
+        for ch in c_hat:
+            mats.append(
+                elevation_closed_loop_integral(
+                    k1, k2, rr, rd, cr / rr, theta_ref, kappa_i / ch, **kw
+                )
+            )
+            pars.append({**base, "c_hat": ch})
+    return Vertices(tuple(mats), tuple(pars))
+
+
+# --------------------------------------------------------------------------------------------
+# Measured bounds: static positions of the nominal plant over the operating box
+# --------------------------------------------------------------------------------------------
+
+
+@record
+class OperatingBox:
+    """The retraction's operating envelope the certificate must cover, and its measurement grid.
+
+    Static positions at ``control.theta_ref`` of the nominal plant in a *uniform* wind of each
+    of ``wind_speeds`` (the wind at the wing), at ``n_lengths`` line lengths from
+    ``control.supervisor.min_length`` to ``max_length`` and ``n_speeds`` reel-in speeds from
+    ``reel_in_speed_min`` up to the fastest one flown there: ``reel_in_speed_max``, and with
+    ``control.reeling.reel_in_schedule = "wind"`` at most ``reel_in_margin`` times the largest
+    speed with a static position (the supervisor's schedule, :mod:`kite_gu.core.reel_limit`).
+    Grid points without a static position are not flown and are left out (and listed).
+    """
+
+    wind_speeds: tuple[float, ...] = param(
+        (3.0, 3.5, 4.0, 4.5, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 14.0, 16.0),
+        "m/s",
+        "wind speeds at the wing of the grid (increasing)",
+        0.0,
+        40.0,
+        lo_open=True,
+        source="chosen: ground winds 3-10 m/s at 5 m with shear exponent 0.14 give 4-16 m/s at "
+        "42-126 m, plus uniform-wind scenarios down to 3 m/s; denser below 5 m/s, where the "
+        "static positions change fastest",
+    )
+    n_lengths: int = param(
+        3, "-", "line lengths of the grid, evenly from min_length to max_length", 2, 50
+    )
+    reel_in_speed_min: float = param(
+        0.0, "m/s", "slowest reel-in speed of the box", 0.0, source="chosen: holding the line"
+    )
+    reel_in_speed_max: float = param(
+        3.5,
+        "m/s",
+        "fastest requested reel-in speed of the box",
+        0.0,
+        20.0,
+        lo_open=True,
+        source="chosen: the fastest reel-in of the envelope's scenarios",
+    )
+    n_speeds: int = param(
+        6, "-", "reel-in speeds of the grid, evenly over the range flown at each point", 2, 50
+    )
+
+
+@dataclass(frozen=True)
+class BoxPoint:
+    """One static position of the nominal plant and what the certificates need of it.
+
+    ``c_theta`` is the model's ``C = -d theta_ddot / d delta`` and ``c_hat`` the one the
+    controller computes from the line force the load cell would read; ``rho = c_theta /
+    c_hat``. ``k_wing`` and ``k_inertia`` are ``K`` of ``eqn:GammaDotLawCoeffs1`` with the
+    wing mass and with the inertia mass ``m_i(r)``; ``tangent_wind`` is ``|W_a^p|``.
+    ``stiffness_ratio`` is the model's ``d theta_ddot / d theta`` over Proposition 1's
+    ``g sin(theta) / r``; ``plant_jacobian`` the rows ``d(theta_ddot, phi_ddot) / d(theta, phi,
+    theta_dot, phi_dot, delta)`` for a closed-loop check on the two-axis linearization, and
+    ``force_gradient`` the same derivatives of the load cell's force (reel speed held).
+    """
+
+    wind_speed: float  # [m/s] at the wing
+    r: float  # [m]
+    reel_in_speed: float  # [m/s], > 0 reeling in
+    phi_rel: float  # [rad] azimuth from the wind (left side)
+    delta: float  # [m] steering that holds the position
+    line_force: float  # [N] as the load cell reads it
+    alpha: float  # [rad] angle of attack
+    c_l: float  # [-]
+    e_eq: float  # [-]
+    apparent_wind: float  # [m/s] |W_a|
+    tangent_wind: float  # [m/s] |W_a^p|
+    c_theta: float  # [1/(m s^2)]
+    c_hat: float  # [1/(m s^2)]
+    k_wing: float  # [1/(m s)]
+    k_inertia: float  # [1/(m s)]
+    stiffness_ratio: float  # [-]
+    plant_jacobian: tuple[tuple[float, ...], ...]
+    force_gradient: tuple[float, ...]  # d F / d(theta, phi, theta_dot, phi_dot, delta) [N/...]
+
+    @property
+    def rho(self) -> float:
+        """``C / C_hat`` [-]."""
+        return self.c_theta / self.c_hat
+
+    @property
+    def where(self) -> dict[str, float]:
+        """Where the point lies: wind speed, line length, reel-in speed, azimuth from the wind."""
+        return {
+            "wind_speed": self.wind_speed,
+            "r": self.r,
+            "reel_in_speed": self.reel_in_speed,
+            "phi_rel": self.phi_rel,
+        }
+
+
+@dataclass(frozen=True)
+class BoxMeasurement:
+    """Static positions measured over an :class:`OperatingBox` (:func:`measure_box`)."""
+
+    box: OperatingBox
+    theta_ref: float
+    g: float
+    lengths: tuple[float, ...]
+    points: tuple[BoxPoint, ...]
+    missing: tuple[tuple[float, float, float], ...]  # (W, r, v) without a static position
+    speed_tops: tuple[tuple[float, float, float], ...]  # (W, r, fastest speed flown there)
+
+    def extremes(self, key: str) -> tuple[BoxPoint, BoxPoint]:
+        """The points with the smallest and the largest value of ``key`` (a point attribute
+        or property, such as ``"rho"``)."""
+        if not self.points:
+            raise ValueError("no static position in the box")
+        lo = min(self.points, key=lambda p: getattr(p, key))
+        hi = max(self.points, key=lambda p: getattr(p, key))
+        return lo, hi
+
+    def range(self, key: str) -> tuple[float, float]:
+        """``(min, max)`` of ``key`` over the points."""
+        lo, hi = self.extremes(key)
+        return (float(getattr(lo, key)), float(getattr(hi, key)))
+
+    @property
+    def reel_in_speeds(self) -> tuple[float, float]:
+        """Slowest and fastest reel-in speed [m/s] of the measured points."""
+        return self.range("reel_in_speed")
+
+    def steering_gain_range(self) -> tuple[float, float]:
+        """``K`` interval covering both readings of the mass (wing, inertia) [1/(m s)]."""
+        lo = min(min(p.k_wing, p.k_inertia) for p in self.points)
+        hi = max(max(p.k_wing, p.k_inertia) for p in self.points)
+        return (float(lo), float(hi))
+
+    def scheduled_bounds(self) -> ScheduledBounds:
+        """Bounds of the scheduled elevation loop: the lengths of the grid, the reel speeds
+        measured and the ``rho`` range measured."""
+        v = self.reel_in_speeds
+        return ScheduledBounds(
+            r=(self.lengths[0], self.lengths[-1]),
+            r_dot=(-v[1], 0.0 - v[0]),
+            rho=self.range("rho"),
+            theta_ref=self.theta_ref,
+            g=self.g,
+        )
+
+    def velocity_angle_bounds(self) -> UncertaintyBounds:
+        """Bounds for :func:`velocity_angle_vertices` from the equilibria: ``K``
+        (:meth:`steering_gain_range`), ``|W_a^p|``, ``|W_a|`` and ``C r`` as measured."""
+        v = self.reel_in_speeds
+        c_r = [p.c_theta * p.r for p in self.points]
+        return UncertaintyBounds(
+            r=(self.lengths[0], self.lengths[-1]),
+            r_dot=(-v[1], 0.0 - v[0]),
+            apparent_wind=self.range("apparent_wind"),
+            tangent_wind=self.range("tangent_wind"),
+            steering_gain=self.steering_gain_range(),
+            c_r=(float(min(c_r)), float(max(c_r))),
+            theta_ref=self.theta_ref,
+            g=self.g,
+        )
+
+
+def box_lengths(params: SystemParams, box: OperatingBox) -> tuple[float, ...]:
+    """Line lengths of the grid [m]: ``n_lengths`` from the supervisor's ``min_length`` to its
+    ``max_length``."""
+    sup = params.control.supervisor
+    _check_interval("line length", sup.min_length, sup.max_length)
+    return tuple(float(x) for x in np.linspace(sup.min_length, sup.max_length, box.n_lengths))
+
+
+def _point(
+    plant: SystemParams, masses, params: SystemParams, theta: float, r: float, v: float, w: float
+) -> BoxPoint:
+    """Measure one static position (raises ``NoEquilibrium`` where there is none)."""
+    from . import model as m
+    from .equilibrium import _Problem, steering_for_elevation
+    from .frames import to_local
+
+    eq = steering_for_elevation(plant, theta, r, -v, w)
+    pb = _Problem(plant, r, -v, w)
+    main_share = 1.0 - 2.0 * params.steering_drums.tension_fraction
+
+    def quasi_static_force(aux: np.ndarray) -> float:
+        # the load cell's share of the line force with the reel speed held (as Equilibrium)
+        return main_share * (aux[m.A_FC] + aux[m.A_MI] * aux[m.A_RDD])
+
+    h = 1e-4
+    z0 = np.array([eq.theta, eq.phi, 0.0, 0.0, eq.delta])
+    jac = np.zeros((2, 5))
+    grad = np.zeros(5)
+    for j in range(5):
+        zp, zm = z0.copy(), z0.copy()
+        zp[j] += h
+        zm[j] -= h
+        fp = pb.accel(zp[0], zp[1], zp[4], zp[2], zp[3])
+        fm = pb.accel(zm[0], zm[1], zm[4], zm[2], zm[3])
+        jac[0, j] = (fp[0] - fm[0]) / (2.0 * h)
+        jac[1, j] = (fp[1] - fm[1]) / (2.0 * h)
+        grad[j] = (quasi_static_force(fp[2]) - quasi_static_force(fm[2])) / (2.0 * h)
+    aux = pb.accel(eq.theta, eq.phi, eq.delta)[2]
+    wn, we, _ = to_local(eq.theta, eq.phi, aux[m.A_WX], aux[m.A_WY], aux[m.A_WZ])
+    tangent = math.hypot(wn, we)  # a static wing moves radially only: W_a^p = W^p
+    force = main_share * eq.line_force
+    mi, mg = masses.inertia(r), masses.gravity(r)
+    c_hat = laws.measured_elevation_gain(force, eq.theta, r, mi, mg, masses.span, masses.g)
+    env, wing = params.environment, params.wing
+
+    def k_of(mass: float) -> float:
+        return laws.steering_gain(
+            env.air_density, eq.c_l, wing.area, eq.apparent_wind, mass, wing.span, eq.e_eq
+        )
+
+    return BoxPoint(
+        wind_speed=float(w),
+        r=float(r),
+        reel_in_speed=float(v),
+        phi_rel=float(eq.phi - plant.wind.direction),
+        delta=eq.delta,
+        line_force=float(force),
+        alpha=eq.alpha,
+        c_l=eq.c_l,
+        e_eq=eq.e_eq,
+        apparent_wind=eq.apparent_wind,
+        tangent_wind=float(tangent),
+        c_theta=float(-jac[0, 4]),
+        c_hat=float(c_hat),
+        k_wing=float(k_of(wing.mass)),
+        k_inertia=float(k_of(mi)),
+        stiffness_ratio=float(jac[0, 0] / (env.gravity * math.sin(eq.theta) / r)),
+        plant_jacobian=tuple(tuple(float(x) for x in row) for row in jac),
+        force_gradient=tuple(float(x) for x in grad),
+    )
+
+
+_MEASURED: dict[str, BoxMeasurement] = {}
+#: bump when the measurement changes meaning (invalidates the in-process memo)
+MEASUREMENT_VERSION = 2
+
+
+def _measure_key(params: SystemParams, box: OperatingBox) -> str:
+    import hashlib
+    import json
+
+    from .params import to_mapping
+
+    sections = ("wing", "tether", "environment", "actuator", "main_drum", "steering_drums")
+    data = {s: to_mapping(getattr(params, s)) for s in sections}
+    c = params.control
+    data["control"] = {
+        "theta_ref": c.theta_ref,
+        "supervisor": [c.supervisor.min_length, c.supervisor.max_length],
+        "reeling": [c.reeling.reel_in_schedule, c.reeling.reel_in_margin],
+    }
+    data["box"] = to_mapping(box)
+    data["version"] = MEASUREMENT_VERSION
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+
+
+def measure_box(params: SystemParams, box: OperatingBox | None = None) -> BoxMeasurement:
+    """Measure ``rho = C / C_hat``, ``K`` and ``|W_a^p|`` on the nonlinear model over ``box``.
+
+    At every grid point (:class:`OperatingBox`) the static position at ``control.theta_ref`` is
+    solved on the nominal plant in a uniform wind (:func:`ground_view.design_plant`,
+    :func:`equilibrium.steering_for_elevation`); ``C`` is ``-d theta_ddot / d delta`` there
+    (central differences of ``equilibrium._Problem.accel``) and ``C_hat`` is
+    :func:`laws.measured_elevation_gain` of the line force the load cell reads (the main line's
+    share, ``1 - 2 steering_drums.tension_fraction``) with the masses of
+    :class:`control.NominalMasses`. Results are kept per process (keyed by the ground unit's
+    parameters and the box).
+
+    Parameters
+    ----------
+    params : SystemParams
+        Full parameters or a :func:`ground_view.ground_view` (nothing of the simulated world
+        is read).
+    box : OperatingBox, optional
+        The envelope and its grid (default :class:`OperatingBox`).
+
+    Returns
+    -------
+    BoxMeasurement
+    """
+    from .control import NominalMasses
+    from .equilibrium import NoEquilibrium
+    from .ground_view import design_plant
+    from .reel_limit import reel_in_table
+
+    box = OperatingBox() if box is None else box
+    winds = box.wind_speeds
+    if any(b <= a for a, b in zip(winds, winds[1:], strict=False)):
+        raise ValueError(f"wind_speeds must be increasing, got {winds}")
+    _check_interval("reel_in_speed", box.reel_in_speed_min, box.reel_in_speed_max)
+    key = _measure_key(params, box)
+    if key in _MEASURED:
+        return _MEASURED[key]
+    lengths = box_lengths(params, box)
+    reel = params.control.reeling
+    table = reel_in_table(params) if reel.reel_in_schedule == "wind" else None
+    masses = NominalMasses(params)
+    theta = params.control.theta_ref
+    points, missing, tops = [], [], []
+    for w in winds:
+        plant = design_plant(params, w)
+        for r in lengths:
+            top = box.reel_in_speed_max
+            if table is not None:
+                top = min(top, reel.reel_in_margin * table.max_reel_in(w, r))
+            tops.append((float(w), float(r), float(top)))
+            if not top >= box.reel_in_speed_min:
+                missing.append((float(w), float(r), float(box.reel_in_speed_min)))
+                continue
+            for v in np.linspace(box.reel_in_speed_min, top, box.n_speeds):
+                try:
+                    points.append(_point(plant, masses, params, theta, r, float(v), w))
+                except NoEquilibrium:
+                    missing.append((float(w), float(r), float(v)))
+    out = BoxMeasurement(
+        box=box,
+        theta_ref=theta,
+        g=params.environment.gravity,
+        lengths=lengths,
+        points=tuple(points),
+        missing=tuple(missing),
+        speed_tops=tuple(tops),
+    )
+    _MEASURED[key] = out
+    return out

@@ -1,0 +1,404 @@
+"""Robust-stability certificate of the retraction loops as flown (kite_gu.core.certificate,
+the scheduled elevation loop and the measured bounds of kite_gu.core.robust, eqn:QuadStabCrit).
+
+What the certificate says for the defaults (measured on the default grid of OperatingBox: wind
+at the wing 3-16 m/s, 50/100/150 m, reel-in 0 up to min(3.5 m/s, 0.8 x the largest speed with
+a static position), 6 speeds per point) is asserted here as it is, including where it fails:
+
+* rho = C / C_hat is 0.181-1.130. Within 0.2 rad of the border it is 0.986-1.130 (the
+  measured-force C_hat is Proposition 1's C there); it collapses only at the slowest reel-in
+  speeds with a static position in light wind, where the static wing sits deep in the window
+  (down to 0.15 rad from the wind) and C ~ sin(phi - phi_W) vanishes while C_hat does not.
+* The scheduled gains kappa = [0.3, 1.5] are NOT certified over that box: with rho_min the
+  vertices at r = 50 m cannot hold gravity (rho kappa_1 < g sin(theta_ref) / r); they are
+  certified for rho down to about 0.55 (the rest of the box kept), which leaves out 9 of the
+  200 measured points, all at 3-5 m/s and reel-in speeds below 0.6 m/s.
+* The velocity-angle loop with the flown K_c = 0.6 is certified over the box; the paper's 0.28
+  is not (every vertex is Hurwitz, but no common P), it is over winds of 5-16 m/s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from kite_gu.core import certificate as ce
+from kite_gu.core import laws
+from kite_gu.core import robust as rb
+from kite_gu.core.control import NominalMasses
+from kite_gu.core.ground_view import ground_view
+from kite_gu.core.params import SystemParams, replace_path
+
+W, Z, G = 78.0, 0.7, 9.81
+
+
+def _jacobian(f, x0: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    cols = [(f(x0 + h * e) - f(x0 - h * e)) / (2 * h) for e in np.eye(len(x0))]
+    return np.array(cols).T
+
+
+def _assert_certificate(mats, p: np.ndarray) -> None:
+    """Independent of the solver: P = P^T > 0 and every A_i^T P + P A_i < 0 (numpy)."""
+    assert np.min(np.linalg.eigvalsh(p)) > 0.0
+    for a in mats:
+        assert np.max(np.linalg.eigvalsh(a.T @ p + p @ a)) < 0.0
+
+
+# ------------------------------------------------------------------ closed-loop matrices
+
+
+def test_scheduled_matrix_entries_without_integrator() -> None:
+    a = rb.scheduled_elevation_closed_loop(
+        0.3, 1.5, 0.01, -0.02, 0.9, 0.8, omega_cl=50.0, zeta_cl=0.5, k_delta=2.0, g=9.81
+    )
+    expected = np.array(
+        [
+            [0.0, 1.0, 0.0, 0.0],
+            [9.81 * math.sin(0.8) * 0.01, 0.04, 1.8, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+            [-750.0, -3750.0, -2500.0, -50.0],
+        ]
+    )
+    np.testing.assert_allclose(a, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_scheduled_matrix_entries_with_integrator() -> None:
+    a = rb.scheduled_elevation_closed_loop(
+        0.3, 1.5, 0.01, -0.02, 0.9, 0.8, kappa_i=0.05, omega_cl=50.0, zeta_cl=0.5, k_delta=2.0
+    )
+    expected = np.array(
+        [
+            [0.0, 1.0, 0.0, 0.0, 0.0],
+            [9.81 * math.sin(0.8) * 0.01, 0.04, 1.8, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0, 0.0],
+            [-750.0, -3750.0, -2500.0, -50.0, 2500.0],
+            [-0.05, 0.0, 0.0, 0.0, 0.0],
+        ]
+    )
+    np.testing.assert_allclose(a, expected, rtol=1e-12, atol=1e-12)
+    # kappa_i = 0 keeps the (neutral) integrator state; None drops it
+    assert rb.scheduled_elevation_closed_loop(0.3, 1.5, 0.01, 0.0, 1.0, 1.0, kappa_i=0.0).shape == (
+        5,
+        5,
+    )
+    assert rb.scheduled_elevation_closed_loop(0.3, 1.5, 0.01, 0.0, 1.0, 1.0).shape == (4, 4)
+
+
+def test_fixed_gain_integral_matrix_entries() -> None:
+    a = rb.elevation_closed_loop_integral(
+        1.4, 4.6, 100.0, -2.0, 0.2, 1.0, 0.25, omega_cl=50.0, zeta_cl=0.5, k_delta=1.0
+    )
+    base = rb.elevation_closed_loop(1.4, 4.6, 100.0, -2.0, 0.2, 1.0, 50.0, 0.5, 1.0)
+    np.testing.assert_allclose(a[:4, :4], base, rtol=1e-12)
+    assert a[3, 4] == 2500.0 and a[4, 0] == -0.25
+    assert np.count_nonzero(a[4]) == 1 and np.count_nonzero(a[:3, 4]) == 0
+
+
+@pytest.mark.parametrize("kappa_i", [None, 0.05], ids=["no-integrator", "integrator"])
+def test_scheduled_matrix_is_the_jacobian_of_the_scheduled_law(kappa_i: float | None) -> None:
+    """The nonlinear Proposition 1 + actuator loop (eqn:TH_dyn_approx, eqn:Actuation_dyn) with
+    the flown law delta_ref = delta_eq + delta_I - (kappa / C_hat) x', delta_I' = -(kappa_i /
+    C_hat) dtheta and C_hat from a line force (laws.measured_elevation_gain), linearized in
+    [dtheta, dtheta_dot, delta_m, delta_m_dot(, delta_I)] and scaled by C_hat on the steering
+    states, is the normalized matrix with rho = C / C_hat."""
+    params = SystemParams()
+    masses = NominalMasses(params)
+    k1n, k2n, r, r_dot, th_ref, kd = 0.3, 1.5, 120.0, -2.0, 1.0, 1.3
+    c_true, force = 0.17, 260.0
+    c_hat = laws.measured_elevation_gain(
+        force, th_ref, r, masses.inertia(r), masses.gravity(r), masses.span, masses.g
+    )
+    ki = 0.0 if kappa_i is None else kappa_i
+    dm_eq = -G * math.cos(th_ref) / (r * c_true * kd)  # Proposition 1 at rest
+
+    def f(x: np.ndarray) -> np.ndarray:
+        theta, theta_dot = th_ref - x[0], -x[1]
+        dm, dm_dot = dm_eq + x[2], x[3]
+        d_int = x[4] if len(x) > 4 else 0.0
+        theta_ddot = -c_true * kd * dm - (G * math.cos(theta) + 2.0 * theta_dot * r_dot) / r
+        delta_ref = dm_eq + d_int - (k1n * x[0] + k2n * x[1]) / c_hat
+        dm_ddot = W**2 * (delta_ref - dm) - 2.0 * Z * W * dm_dot
+        out = [-theta_dot, -theta_ddot, dm_dot, dm_ddot]
+        if len(x) > 4:
+            out.append(-(ki / c_hat) * x[0])
+        return np.array(out)
+
+    n = 4 if kappa_i is None else 5
+    jac = _jacobian(f, np.zeros(n))
+    scale = np.diag([1.0, 1.0] + [c_hat] * (n - 2))  # u = C_hat delta on the steering states
+    normalized = scale @ jac @ np.linalg.inv(scale)
+    a = rb.scheduled_elevation_closed_loop(
+        k1n, k2n, 1.0 / r, r_dot / r, c_true / c_hat, th_ref, kappa_i=kappa_i,
+        omega_cl=W, zeta_cl=Z, k_delta=kd, g=G,
+    )  # fmt: skip
+    np.testing.assert_allclose(normalized, a, rtol=1e-6, atol=1e-6)
+
+
+# ------------------------------------------------------------------ vertices and LMI
+
+
+NARROW = rb.ScheduledBounds(r=(50.0, 150.0), r_dot=(-3.5, 0.0), rho=(0.9, 1.13))
+
+
+def test_scheduled_vertices_and_coverage() -> None:
+    verts = rb.scheduled_elevation_vertices(0.3, 1.5, NARROW)
+    assert len(verts.matrices) == 8 and all(a.shape == (4, 4) for a in verts.matrices)
+    corners = {(p["r"], p["r_dot"], p["rho"]) for p in verts.params}
+    assert corners == {(r, v, q) for r in (50.0, 150.0) for v in (-3.5, 0.0) for q in (0.9, 1.13)}
+    assert len(rb.scheduled_elevation_vertices(0.3, 1.5, NARROW, kappa_i=0.05).matrices) == 8
+    res = rb.quadratic_stability(verts)
+    assert res.feasible and res.all_hurwitz
+    _assert_certificate(verts.matrices, res.P)
+    # the vertices cover the box: random physical points satisfy the same inequality
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        r = rng.uniform(*NARROW.r)
+        a = rb.scheduled_elevation_closed_loop(
+            0.3, 1.5, 1.0 / r, rng.uniform(*NARROW.r_dot) / r, rng.uniform(*NARROW.rho), 1.0
+        )
+        assert np.max(np.linalg.eigvalsh(a.T @ res.P + res.P @ a)) < 0.0
+    with pytest.raises(ValueError, match="rho"):
+        rb.scheduled_elevation_vertices(0.3, 1.5, dataclasses.replace(NARROW, rho=(1.2, 0.9)))
+
+
+def test_scheduled_with_integrator_certified_on_narrow_box() -> None:
+    verts = rb.scheduled_elevation_vertices(0.3, 1.5, NARROW, kappa_i=0.02)
+    res = rb.quadratic_stability(verts)
+    assert res.feasible and verts.matrices[0].shape == (5, 5)
+    _assert_certificate(verts.matrices, res.P)
+    # an integral gain beyond the Routh bound (kappa_2 + ...) (kappa_1 - ...) is not
+    bad = rb.quadratic_stability(rb.scheduled_elevation_vertices(0.3, 1.5, NARROW, kappa_i=1.0))
+    assert not bad.feasible and not bad.all_hurwitz
+
+
+@pytest.mark.parametrize(
+    ("k1", "k2"),
+    [(0.3, 0.0), (-0.3, 1.5), (0.3, -1.5)],
+    ids=["no-rate-feedback-reeling-in", "negative-kappa1", "negative-kappa2"],
+)
+def test_destabilizing_scheduled_gains_not_certified(k1: float, k2: float) -> None:
+    """Without rate feedback the reel-in term -2 r_dot / r > 0 is negative damping; negative
+    gains push the wrong way: a vertex is unstable, no certificate."""
+    verts = rb.scheduled_elevation_vertices(k1, k2, NARROW)
+    res = rb.quadratic_stability(verts)
+    assert not res.feasible and not res.all_hurwitz
+    reel_in = [
+        s for s, p in zip(res.spectral_abscissa, verts.params, strict=True) if p["r_dot"] < 0
+    ]
+    assert max(reel_in) > 0.0
+
+
+def test_fixed_vertices_counts() -> None:
+    v8 = rb.fixed_elevation_vertices(1.4, 4.6, (50.0, 150.0), (-3.5, 0.0), (20.0, 140.0), 1.0)
+    v16 = rb.fixed_elevation_vertices(
+        1.4, 4.6, (50.0, 150.0), (-3.5, 0.0), (20.0, 140.0), 1.0, kappa_i=0.05, c_hat=(0.1, 2.9)
+    )
+    assert len(v8.matrices) == 8 and len(v16.matrices) == 16
+    assert v16.matrices[0].shape == (5, 5)
+    with pytest.raises(ValueError, match="C_hat"):
+        rb.fixed_elevation_vertices(
+            1.4, 4.6, (50.0, 150.0), (-3.5, 0.0), (20.0, 140.0), 1.0, kappa_i=0.05
+        )
+
+
+def test_certified_intervals() -> None:
+    vals = [0.1, 0.2, 0.3, 0.4, 0.5]
+    assert ce.certified_intervals(vals, [False, True, True, False, True]) == [
+        (0.2, 0.3),
+        (0.5, 0.5),
+    ]
+    assert ce.certified_intervals(vals, [False] * 5) == []
+
+
+def test_decay_rate_of_a_diagonal_system() -> None:
+    rate, p = ce.decay_rate([np.diag([-1.0, -3.0]), np.diag([-2.0, -0.5])])
+    assert rate == pytest.approx(0.5, abs=1e-3)
+    assert min(ce.vertex_rates([np.diag([-1.0, -3.0])], p)) > 0.0
+
+
+def test_two_axis_check_reduces_to_proposition_1_without_coupling() -> None:
+    """A point whose plant is Proposition 1 in theta and a damped, uncoupled phi: the two-axis
+    closed loop's eigenvalues are those of the normalized loop plus the phi mode's."""
+    params = SystemParams()
+    r, v, c, c_hat = 100.0, 2.0, 0.2, 0.25
+    jac = ((G * math.sin(1.0) / r, 0.0, 2.0 * v / r, 0.0, -c), (0.0, -0.5, 0.0, -0.7, 0.0))
+    pt = rb.BoxPoint(
+        wind_speed=6.0, r=r, reel_in_speed=v, phi_rel=1.5, delta=-0.2, line_force=150.0,
+        alpha=0.2, c_l=0.8, e_eq=4.0, apparent_wind=6.3, tangent_wind=6.0, c_theta=c,
+        c_hat=c_hat, k_wing=5.0, k_inertia=4.0, stiffness_ratio=1.0, plant_jacobian=jac,
+        force_gradient=(0.0,) * 5,
+    )  # fmt: skip
+    meas = rb.BoxMeasurement(
+        box=rb.OperatingBox(), theta_ref=1.0, g=G, lengths=(r,), points=(pt,), missing=(),
+        speed_tops=(),
+    )  # fmt: skip
+    ((_, absc),) = ce.nonlinear_elevation_check(params, meas)
+    kappa = params.control.retraction.scheduled_gains
+    a = rb.scheduled_elevation_closed_loop(kappa[0], kappa[1], 1.0 / r, -v / r, c / c_hat, 1.0)
+    phi_mode = max(np.roots([1.0, 0.7, 0.5]).real)  # phi'' = -0.5 phi - 0.7 phi'
+    assert absc == pytest.approx(max(rb.spectral_abscissa(a), phi_mode), abs=1e-9)
+    assert rb.spectral_abscissa(a) > phi_mode  # the theta loop is the slower one here
+
+
+# ------------------------------------------------------------------ measured bounds (model)
+
+
+@pytest.fixture(scope="module")
+def params() -> SystemParams:
+    return SystemParams()
+
+
+@pytest.fixture(scope="module")
+def meas(params: SystemParams) -> rb.BoxMeasurement:
+    return rb.measure_box(params)
+
+
+@pytest.fixture(scope="module")
+def cert(params: SystemParams) -> dict:
+    return ce.certify(params)
+
+
+@pytest.mark.slow
+def test_measured_rho_range(meas: rb.BoxMeasurement) -> None:
+    lo, hi = meas.range("rho")
+    assert lo < 1.0 < hi
+    assert 0.15 < lo < 0.25 and 1.05 < hi < 1.2  # measured 0.181, 1.130 (module docstring)
+    near = [p.rho for p in meas.points if abs(p.phi_rel - 0.5 * math.pi) < 0.2]
+    assert len(near) > 50 and 0.95 < min(near) and max(near) < 1.15
+    # the collapse is deep in the window, in light wind
+    p_lo, _ = meas.extremes("rho")
+    assert p_lo.phi_rel < 0.5 and p_lo.wind_speed <= 5.0
+    assert all(p.rho > 0.65 for p in meas.points if p.wind_speed >= 6.0)
+    # C is -d theta_ddot / d delta of the model: positive everywhere (derived sign)
+    assert all(p.c_theta > 0.0 and p.c_hat > 0.0 for p in meas.points)
+    # grid points without a static position are light-wind ones (and listed)
+    assert meas.missing and all(w <= 4.0 for w, _, _ in meas.missing)
+    assert len(meas.points) + len(meas.missing) == len(meas.box.wind_speeds) * 3 * 6
+
+
+@pytest.mark.slow
+def test_measured_velocity_angle_bounds(meas: rb.BoxMeasurement) -> None:
+    b = meas.velocity_angle_bounds()
+    assert b.r == (50.0, 150.0) and b.r_dot == (-3.5, 0.0)
+    # |W_a^p| is the tangential wind: at most the wind speed, at least its part off the line
+    assert 2.0 < b.tangent_wind[0] < 3.0 and 15.9 < b.tangent_wind[1] <= 16.0 + 1e-6
+    assert all(p.tangent_wind <= p.wind_speed * (1 + 1e-9) for p in meas.points)
+    assert all(p.k_inertia < p.k_wing for p in meas.points)  # m_i > m
+    assert b.steering_gain[0] == pytest.approx(min(p.k_inertia for p in meas.points))
+    assert b.steering_gain[1] == pytest.approx(max(p.k_wing for p in meas.points))
+
+
+@pytest.mark.slow
+def test_defaults_elevation_not_certified_over_the_box(cert: dict) -> None:
+    """The finding: the flown kappa = [0.3, 1.5] fails over the box because of the rho
+    collapse in light wind; the r = 50 m vertices with rho_min are not Hurwitz."""
+    e = cert["elevation"]
+    assert e["schedule"] == "scheduled" and e["gains"]["kappa"] == [0.3, 1.5]
+    assert e["n_vertices"] == 8 and e["n_states"] == 4 and not e["integrator"]
+    assert not e["feasible"] and not e["all_hurwitz"] and not cert["certified"]
+    assert e["limiting_reason"] == "not Hurwitz"
+    rho_min = cert["measurement"]["rho"]["min"]
+    for i in e["limiting"]:
+        assert e["vertices"][i]["rho"] == rho_min
+    assert {e["vertices"][i]["r"] for i in e["limiting"]} >= {50.0}
+    # rho kappa_1 < g sin(theta_ref) / r_min is why (a vertex cannot hold gravity)
+    assert rho_min * 0.3 < G * math.sin(1.0) / 50.0
+    # certified for rho down to about 0.55 with the rest of the box kept
+    assert 0.5 < e["rho_floor"] < 0.6
+    below = e["points_below_rho_floor"]
+    assert below and all(w["wind_speed"] <= 5.0 and w["reel_in_speed"] < 0.6 for w in below)
+
+
+@pytest.mark.slow
+def test_defaults_velocity_angle_certified(cert: dict) -> None:
+    va = cert["velocity_angle"]
+    assert va["gains"] == {"k_c": 0.6, "k_theta": -2.5}
+    assert va["feasible"] and va["all_hurwitz"] and va["margin"] > 1e-3
+    assert va["decay_rate"] > 0.0 and len(va["spectral_abscissa"]) == 4
+    assert va["bounds"]["K"] == cert["measurement"]["steering_gain"]
+    assert cert["elevation"]["bounds"]["rho"] == [
+        cert["measurement"]["rho"]["min"],
+        cert["measurement"]["rho"]["max"],
+    ]
+    # the slow corner |W_a^p|_min / r_max binds it
+    a_min = cert["measurement"]["tangent_wind_over_r"][0]
+    assert all(va["vertices"][i]["wa_p_over_r"] == a_min for i in va["limiting"])
+    json.dumps(cert)  # JSON-ready
+
+
+@pytest.mark.slow
+def test_velocity_angle_paper_gain(params: SystemParams) -> None:
+    """The paper's K_c = 0.28: Hurwitz at every vertex but no common P over 3-16 m/s; certified
+    over 5-16 m/s."""
+    rows = ce.scan_velocity_angle_gain(params, [0.28, 0.6])
+    assert [r["feasible"] for r in rows] == [False, True]
+    assert rows[0]["max_spectral_abscissa"] < 0.0
+    box5 = rb.OperatingBox(wind_speeds=(5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 14.0, 16.0))
+    rows5 = ce.scan_velocity_angle_gain(params, [0.28, 0.6], box5)
+    assert [r["feasible"] for r in rows5] == [True, True]
+
+
+@pytest.mark.slow
+def test_certificate_reads_the_flown_gains(params: SystemParams) -> None:
+    """Gains come from params.control.retraction: larger scheduled gains (found by the scan)
+    are certified over the same box, with the integrator too (5 states)."""
+    p = replace_path(params, "control.retraction.scheduled_gains", [2.0, 6.0])
+    c = ce.certify(p)
+    assert c["elevation"]["gains"]["kappa"] == [2.0, 6.0] and c["elevation"]["feasible"]
+    assert c["certified"]
+    mats = rb.scheduled_elevation_vertices(
+        2.0, 6.0, rb.measure_box(p).scheduled_bounds(), p.actuator
+    ).matrices
+    assert max(c["elevation"]["spectral_abscissa"]) == pytest.approx(
+        max(rb.spectral_abscissa(a) for a in mats)
+    )
+    pi = replace_path(p, "control.retraction.integral_gain", 0.05)
+    ci = ce.certify(pi)
+    assert ci["elevation"]["n_states"] == 5 and ci["elevation"]["integrator"]
+    assert ci["elevation"]["feasible"]
+    # the ground unit's view is enough (no oracle): the same measurement
+    assert rb.measure_box(ground_view(params)) is rb.measure_box(params)
+    pk = replace_path(params, "control.retraction.gain", 0.28)
+    assert ce.certify(pk)["velocity_angle"]["gains"]["k_c"] == 0.28
+    # the fixed gains: the paper's loop with C = c_r / r, 16 vertices with the integral
+    pf = replace_path(params, "control.retraction.elevation_gains", "fixed")
+    pf = replace_path(pf, "control.retraction.integral_gain", 0.05)
+    cf = ce.certify(pf)["elevation"]
+    assert cf["schedule"] == "fixed" and cf["n_vertices"] == 16 and cf["n_states"] == 5
+    assert cf["gains"]["k"] == [1.4, 4.6] and not cf["feasible"]
+
+
+@pytest.mark.slow
+def test_two_axis_check_of_the_defaults(cert: dict) -> None:
+    """Beyond eqn:QuadStabCrit: the nonlinear model's two-axis linearization closed with the
+    flown law is unstable at some static positions in winds up to 5 m/s (the heading, which
+    this law does not steer), stable at every one from 6 m/s with the feed-forward held."""
+    nl = cert["elevation"]["nonlinear_check"]
+    assert nl["n_unstable"] > 0 and nl["n_points"] == cert["measurement"]["n_points"]
+    assert all(u["wind_speed"] <= 5.0 for u in nl["unstable_at"])
+    assert "nonlinear_check_feedforward" in cert["elevation"]
+
+
+@pytest.mark.slow
+def test_cli(tmp_path, capsys) -> None:
+    from kite_gu.apps import certify as app
+
+    assert app.main([]) == 1  # the defaults' elevation loop is not certified over the box
+    out = capsys.readouterr().out
+    for text in ("rho = C / C_hat", "kappa = [0.3, 1.5]", "K_c = 0.6", "certified (feasible)"):
+        assert text in out
+    good = tmp_path / "good.yaml"
+    good.write_text("control:\n  retraction:\n    scheduled_gains: [2.0, 6.0]\n")
+    js = tmp_path / "cert.json"
+    assert app.main(["--params", str(good), "--json", str(js)]) == 0
+    assert json.loads(js.read_text())["certified"] is True
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("control:\n  retraction:\n    gain: -1.0\n")
+    assert app.main(["--params", str(bad)]) == 2
+    assert app.main(["--params", str(tmp_path / "missing.yaml")]) == 2
+    assert app.main(["--box", "reel_in_speed_max=-1"]) == 2
+    capsys.readouterr()
