@@ -33,6 +33,14 @@ from kite_gu.ros import interface as itf
 REPO = Path(__file__).resolve().parents[1]
 REF = REPO / "bags" / "reference"
 REF_BAG = REF / "bag"
+#: CycleMetrics fields newer than the reference run's metrics.json
+NEW_CYCLE_FIELDS = {
+    "force_ratio",
+    "retraction_cost",
+    "retraction_cost_share",
+    "reel_in_speed_set",
+    "reel_in_speed_mean",
+}
 
 pytestmark = pytest.mark.skipif(
     not (REF_BAG / "metadata.yaml").is_file(),
@@ -156,8 +164,9 @@ def test_metrics_are_cycle_metrics_of_the_bag(run, decoded):
     ours = [c.as_dict() for c in run.cycles]
     assert len(ours) == len(committed) >= 1
     for a, b in zip(ours, committed, strict=True):
-        assert a.keys() == b.keys()
-        for k in a:
+        # the fields added since the recording are computed from the bag too
+        assert set(b) <= set(a) and set(a) - set(b) <= NEW_CYCLE_FIELDS, set(a) ^ set(b)
+        for k in b:
             if isinstance(b[k], float):
                 assert a[k] == pytest.approx(b[k], rel=1e-12, abs=1e-12), k
             else:
@@ -176,11 +185,20 @@ def test_metrics_are_cycle_metrics_of_the_bag(run, decoded):
         *(np.array([st[k].position[i] for k in ks]) for i in (0, 1, 2, 5, 7)),
         np.array([ctrl[k].position[3] for k in ks]),
         np.array(phi_w),
+        # the scheduled reel-in speed (position 13; NaN in a bag of the earlier layout) and
+        # the drum's reel-out speed (velocity of line_released)
+        reel_in_speed=np.array(
+            [ctrl[k].position[13] if len(ctrl[k].position) > 13 else np.nan for k in ks]
+        ),
+        reel_speed=np.array([st[k].velocity[3] for k in ks]),
     )
-    assert [c.as_dict() for c in again] == ours
+    # NaN-aware: the same JSON text
+    assert json.dumps([c.as_dict() for c in again]) == json.dumps(ours)
     old = bag_metrics.read_run(REF_BAG)
     for k in ("t", "theta", "phi", "r", "force", "power", "theta_ref", "phi_w"):
         assert np.array_equal(old[k], run.series[k]), k
+    for k in ("reel_in_speed", "reel_speed"):
+        assert np.array_equal(old[k], run.series[k], equal_nan=True), k
 
 
 # -------------------------------------------------------------------------------- figures

@@ -472,7 +472,6 @@ def test_controller_fast_path_publishes_what_the_slow_path_does(ros):
         assert_same_joint_state(a, b)
     for a, b in zip(states, slow.pub_state.decoded(JointState), strict=True):
         assert_same_joint_state(a, b)
-    k = fast.sup.design.k
     modes = set()
     states_left = iter(states)
     for (t, out), cmd in zip(outs, cmds, strict=True):
@@ -483,7 +482,7 @@ def test_controller_fast_path_publishes_what_the_slow_path_does(ros):
         assert_same_joint_state(cmd, want)
         if out is not None:
             state = next(states_left)
-            assert_same_joint_state(state, cn.state_message(out, t, k))
+            assert_same_joint_state(state, cn.state_message(out, t))
             modes.add(state.header.frame_id)
     assert next(states_left, None) is None
     assert len(modes) > 1, modes

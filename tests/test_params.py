@@ -262,7 +262,7 @@ def test_records_are_frozen() -> None:
     s = prm.SystemParams()
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.wing.area = 3.0  # type: ignore[misc]
-    assert math.isclose(s.wing.base_pitch, math.radians(3.0))
+    assert math.isclose(s.wing.base_pitch, math.radians(-0.5))
 
 
 def test_yaml_number_written_as_text_gets_a_hint(tmp_path) -> None:
@@ -276,7 +276,7 @@ def test_choice_fields_are_validated_and_described() -> None:
     from kite_gu.core.estimator import EstimatorParams
 
     assert EstimatorParams(direction_source="traction").direction_source == "traction"
-    with pytest.raises(ConfigError, match=r"direction_source.*'wind'.*anemometer, traction"):
+    with pytest.raises(ConfigError, match=r"direction_source.*'wind'.*auto, anemometer, traction"):
         EstimatorParams(direction_source="wind")
     rows = {row[0]: row for row in prm.describe(EstimatorParams)}
-    assert rows["direction_source"][1] == "anemometer"
+    assert rows["direction_source"][1] == "auto"

@@ -129,7 +129,7 @@ def test_quick_mode_end_to_end(tmp_path):
             (x, c) for x in xs for c in reproduce.CONTROLLERS
         }
         for r in rows:
-            assert r["feedforward"] in ("equilibrium", "none")
+            assert r["feedforward"] in ("load", "none")
             if r["complete"] == "true":
                 assert 0.0 <= float(r["error"]) < 0.5 * math.pi
             else:
@@ -141,7 +141,6 @@ def test_quick_mode_end_to_end(tmp_path):
         ("control.retraction.controller", "elevation"),
         ("control.supervisor.cycles", 1),
         ("control.reeling.retraction_speed", -2.5),
-        ("control.retraction.design_reel_speed", -2.5),
     ):
         p = replace_path(p, path, value)
     res = runner.run(p, duration=600.0)

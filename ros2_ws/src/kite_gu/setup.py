@@ -34,6 +34,8 @@ setup(
             "replay_node = kite_gu.nodes.replay_node:main",
             "bag_metrics = kite_gu.apps.bag_metrics:main",
             "analyze = kite_gu.apps.analyze:main",
+            "envelope = kite_gu.apps.envelope:main",
+            "certify = kite_gu.apps.certify:main",
         ],
     },
 )

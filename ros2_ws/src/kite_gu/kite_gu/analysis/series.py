@@ -20,6 +20,7 @@ topics each needs; :attr:`Run.unavailable` says, per product, what is missing.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -82,6 +83,12 @@ SERIES_COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     ("target_azimuth", "rad", "active guidance target azimuth (NaN if none)", CONTROLLER_STATE),
     ("target_elevation", "rad", "active guidance target elevation (NaN if none)", CONTROLLER_STATE),
     ("side", "-", "retraction side, +1 left, -1 right", CONTROLLER_STATE),
+    (
+        "reel_in_speed",
+        "m/s",
+        "retraction reel-in speed scheduled by the supervisor, > 0 (NaN if not recorded)",
+        CONTROLLER_STATE,
+    ),
     ("theta_est", "rad", "estimated elevation", ESTIMATE),
     ("phi_est", "rad", "estimated azimuth", ESTIMATE),
     ("r_est", "m", "estimated line length", ESTIMATE),
@@ -243,6 +250,36 @@ def _ffill(a: np.ndarray, first: float) -> np.ndarray:
     return np.where(idx >= 0, a[np.maximum(idx, 0)], first)
 
 
+def _read_layout(topic: str, msgs: list, names: tuple[str, ...], notes: list[str]) -> rawbag.Joints:
+    """A JointState ``topic`` with the columns ``names``; a bag of an earlier layout (other
+    joint names, e.g. before positions were added) is read by name, with the columns it does
+    not have NaN (and a note saying which)."""
+    cur = rawbag.read_joints(msgs, names)
+    if cur.stamp_ns.size or not msgs:
+        return cur
+    try:
+        recorded = tuple(rawbag.decode("sensor_msgs/msg/JointState", msgs[0][1]).name)
+    except Exception:  # noqa: BLE001 - a damaged first message: nothing more to read
+        return cur
+    old = rawbag.read_joints(msgs, recorded)
+    if not old.stamp_ns.size or not set(recorded) & set(names):
+        return cur
+    cols = [recorded.index(n) if n in recorded else -1 for n in names]
+
+    def remap(a: np.ndarray) -> np.ndarray:
+        out = np.full((a.shape[0], len(names)), np.nan)
+        for i, j in enumerate(cols):
+            if j >= 0:
+                out[:, i] = a[:, j]
+        return out
+
+    if missing := [n for n, j in zip(names, cols, strict=True) if j < 0]:
+        notes.append(f"{topic}: an earlier layout; {', '.join(missing)} not recorded (NaN)")
+    return dataclasses.replace(
+        old, position=remap(old.position), velocity=remap(old.velocity), effort=remap(old.effort)
+    )
+
+
 def radial_wind(theta, phi, wx, wy, wz=0.0):
     """Wind along the line ``W^r = W . e_r`` with ``e_r`` of ``eqn:WingPos`` [m/s]."""
     ct = np.cos(theta)
@@ -354,7 +391,7 @@ def load_run(
 
     # --- the state and the timeline -----------------------------------------------------
     ctrl = (
-        rawbag.read_joints(msgs.pop(CONTROLLER_STATE), itf.CONTROLLER_NAMES)
+        _read_layout(CONTROLLER_STATE, msgs.pop(CONTROLLER_STATE), itf.CONTROLLER_NAMES, notes)
         if CONTROLLER_STATE in have
         else None
     )
@@ -468,7 +505,7 @@ def load_run(
 
     # --- estimator ----------------------------------------------------------------------
     if ESTIMATE in have and source:
-        est = rawbag.read_joints(msgs.pop(ESTIMATE), itf.ESTIMATE_NAMES)
+        est = _read_layout(ESTIMATE, msgs.pop(ESTIMATE), itf.ESTIMATE_NAMES, notes)
         e = _at(base, est.stamp_ns, est.position[:, :7])
         for i, name in enumerate(
             ("phi_est", "theta_est", "r_est", "gamma", "gamma_r", "regularization_c", "phi_w_est")
@@ -542,6 +579,8 @@ def load_run(
             s["power"],
             s["theta_ref"],
             s["phi_w"],
+            reel_in_speed=s["reel_in_speed"],
+            reel_speed=s["reel_speed"],
         )
         if not cycles:
             unavailable["energy"] = "no power cycle: no traction phase in the data"

@@ -1,10 +1,11 @@
 """Per-cycle metrics of a recorded run, from its bag (the same definitions as the in-process
 runner: :func:`kite_gu.core.metrics.cycle_metrics`).
 
-Reads the truth (``/sim/state``, ``/sim/wind``) and the controller's phase and reference
-(``/controller/state``), joined by stamp, and writes ``metrics.json`` with the per-cycle
-metrics, the sim_node's missed deadlines and the real-time factor (from its last
-``/diagnostics``). Prints the per-cycle table.
+Reads the truth (``/sim/state``, ``/sim/wind``) and the controller's phase, reference and
+scheduled reel-in speed (``/controller/state``), joined by stamp, and writes ``metrics.json``
+with the per-cycle metrics, the requested reel-in speed (the run's ``params.yaml``), the
+sim_node's missed deadlines and the real-time factor (from its last ``/diagnostics``). Prints
+the per-cycle table.
 
     python -m kite_gu.apps.bag_metrics BAG [--out metrics.json] [--cycles N]
 
@@ -23,6 +24,7 @@ from kite_gu import bag as kbag
 from kite_gu.analysis.series import load_run
 from kite_gu.core.metrics import cycle_metrics, format_table
 from kite_gu.ros import interface as itf
+from kite_gu.scenario import requested_reel_in_speed
 
 
 def read_run(path: str | Path) -> dict:
@@ -40,8 +42,11 @@ def read_run(path: str | Path) -> dict:
     run = load_run(path, require=(itf.SIM_STATE, itf.CONTROLLER_STATE), allow_truncated=False)
     s = run.series
     out = {k: s[k] for k in ("t", "theta", "phi", "r", "force", "power", "theta_ref", "phi_w")}
+    out["reel_in_speed"] = s["reel_in_speed"]  # scheduled, /controller/state (NaN if absent)
+    out["reel_speed"] = s["reel_speed"]  # the drum's, /sim/state
     out["phase"] = s["phase"]
     out["diagnostics"] = run.diagnostics
+    out["params"] = run.params
     return out
 
 
@@ -68,6 +73,8 @@ def main(argv: list[str] | None = None) -> int:
         run["power"],
         run["theta_ref"],
         run["phi_w"],
+        reel_in_speed=run["reel_in_speed"],
+        reel_speed=run["reel_speed"],
     )
     diag = run["diagnostics"]
     t_end = float(run["t"][-1]) if len(run["t"]) else 0.0
@@ -92,6 +99,8 @@ def main(argv: list[str] | None = None) -> int:
         "real_time_factor": t_end / args.wall_time if args.wall_time else None,
         # wall time from the samples of a step leaving sim_node to its command arriving there
         "control_latency": latency or None,
+        # the requested reel-in speed of the run's params.yaml (the flown one is per cycle)
+        "reel_in_speed_requested": requested_reel_in_speed(run["params"]),
         "complete_cycles": len(complete),
         "within_safety_bounds": bool(safe),
         "cycles": [c.as_dict() for c in cycles],

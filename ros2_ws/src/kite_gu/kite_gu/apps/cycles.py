@@ -3,7 +3,10 @@
 Simulator, estimator, supervisor with the traction, transition and retraction controllers, and
 the torque reeling, stepped together at the control rate (:mod:`kite_gu.core.runner`). Writes
 the time series (CSV, one row per control period, units in the header) and the per-cycle
-metrics (JSON) to ``--out``.
+metrics (JSON) to ``--out``. The scenario options (``--retraction``, ``--wind-speed``,
+``--reel-in-speed``, ``--set``, ...) are those of ``scripts/full_cycle.sh`` with the same mapping
+to parameters (:mod:`kite_gu.scenario`); process faults (``kill:``, ``stop:``) need the node
+graph and are refused here.
 
 Run as ``ros2 run kite_gu cycles`` (or ``scripts/run.sh``); ``--help`` lists the options.
 """
@@ -19,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
+from kite_gu import scenario
 from kite_gu.core import runner
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.metrics import format_table
-from kite_gu.core.params import load_params, replace_path
 
 
 def write_series(path: Path, res: runner.RunResult) -> None:
@@ -35,30 +38,33 @@ def write_series(path: Path, res: runner.RunResult) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="cycles", description=__doc__.split("\n")[0])
-    ap.add_argument("--params", help="YAML parameter file (missing keys keep their defaults)")
+    ap = argparse.ArgumentParser(
+        prog="cycles",
+        description=__doc__.split("\n")[0],
+        epilog="Exit code 0 when the run did not crash, 1 when it did, 2 on a bad option.",
+    )
+    scenario.add_arguments(ap, out_default="out/cycles")
+    # the former name of --retraction, for old command lines
     ap.add_argument(
         "--controller",
-        choices=("elevation", "velocity_angle"),
-        help="retraction controller (default: the parameter file's, elevation)",
+        dest="retraction",
+        choices=tuple(scenario.RETRACTIONS),
+        help=argparse.SUPPRESS,
     )
-    ap.add_argument("--cycles", type=int, help="power cycles to fly (default 3)")
-    ap.add_argument("--seed", type=int, help="seed of turbulence and sensor noise")
     ap.add_argument("--duration", type=float, default=1200.0, help="time limit [s] (default 1200)")
-    ap.add_argument("--out", default="out/cycles", help="output directory (default out/cycles)")
     args = ap.parse_args(argv)
     try:
-        params = load_params(args.params)
-        if args.controller:
-            params = replace_path(params, "control.retraction.controller", args.controller)
-        if args.cycles is not None:
-            if args.cycles < 1:
-                raise ConfigError(f"--cycles: need at least 1, got {args.cycles}")
-            params = replace_path(params, "control.supervisor.cycles", args.cycles)
         if not (args.duration > 0 and math.isfinite(args.duration)):
             raise ConfigError(f"--duration: need a positive number of seconds, got {args.duration}")
+        sc = scenario.from_args(args)
+        if sc.process_faults:
+            raise ConfigError(
+                f"--fault {sc.process_faults[0].text()}: process faults (kill, stop) need the "
+                "node graph (scripts/full_cycle.sh); the in-process run has no processes"
+            )
+        params = sc.params
         t0 = time.perf_counter()
-        res = runner.run(params, duration=args.duration, seed=args.seed)
+        res = runner.run(params, duration=args.duration)
         wall = time.perf_counter() - t0
     except ConfigError as exc:
         print(f"cycles: error: {exc}", file=sys.stderr)
@@ -72,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
         "t_end": res.t_end,
         "wall_time": wall,
         "controller": rp.controller,
-        "elevation_gains": list(res.design.k),
+        "reel_in_speed_requested": scenario.requested_reel_in_speed(params),
+        "elevation_design": res.design.note,
         "cycles": [c.as_dict() for c in res.cycles],
     }
     (out / "metrics.json").write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
@@ -87,11 +94,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{params.control.theta_ref} rad"
     )
     if rp.controller == "elevation":
-        k1, k2 = res.design.k
-        print(
-            f"elevation gains K = [{k1:.3f}, {k2:.3f}] ({rp.gain_source}); delta_eq(r) "
-            f"{', '.join(f'{d:+.3f}' for d in res.design.delta_eq)} m"
-        )
+        print(f"elevation law: {res.design.note}; feed-forward {rp.feedforward}")
     print(format_table(res.cycles))
     done = [c for c in res.cycles if c.complete]
     net = sum(c.net_energy for c in done)

@@ -54,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from kite_gu import scenario
 from kite_gu.core import control as ctl
 from kite_gu.core import laws, runner
 from kite_gu.core.equilibrium import max_reel_in_speed
@@ -277,25 +278,19 @@ def execute(task: Task) -> dict:
 
 
 def _run_overrides(controller: str, cycles: int, **extra: Any) -> tuple[tuple[str, Any], ...]:
-    ov: list[tuple[str, Any]] = [
-        ("control.retraction.controller", controller),
-        ("control.supervisor.cycles", cycles),
-    ]
-    if "reel_speed" in extra:
-        v = extra["reel_speed"]
-        ov += [
-            ("control.reeling.retraction_speed", -v),
-            ("control.retraction.design_reel_speed", -v),
-        ]
-    if "wind_speed" in extra:
-        w = extra["wind_speed"]
-        ov += [("wind.speed", w), ("control.retraction.design_wind_speed", w)]
-    if "seed" in extra:
-        ov += [
-            ("wind.turbulence_intensity", TURBULENCE_INTENSITY),
-            ("sim.seed", extra["seed"]),
-        ]
-    return tuple(ov)
+    """Overrides of one run: the scenario options' own mapping (:func:`kite_gu.scenario.overrides`,
+    as ``scripts/run.sh`` and ``scripts/full_cycle.sh`` take them). ``extra``: ``reel_speed``
+    (requested reel-in [m/s] > 0), ``wind_speed`` (W0 [m/s]; the simulated wind only, never a
+    control parameter), ``seed`` (with turbulence :data:`TURBULENCE_INTENSITY`)."""
+    seed = extra.get("seed")
+    return scenario.overrides(
+        retraction=controller,
+        cycles=cycles,
+        reel_in_speed=extra.get("reel_speed"),
+        wind_speed=extra.get("wind_speed"),
+        turbulence=TURBULENCE_INTENSITY if seed is not None else None,
+        seed=seed,
+    )
 
 
 def make_tasks(plan: Plan) -> list[Task]:
@@ -1487,6 +1482,8 @@ def graph_result(run) -> dict:
     cycles = cycle_metrics(
         *(s[n] for n in ("t", "phase", "theta", "phi", "r", "force", "power", "theta_ref")),
         s["phi_w"],
+        reel_in_speed=s.get("reel_in_speed"),
+        reel_speed=s.get("reel_speed"),
     )
     return {
         "cycles": cycles,

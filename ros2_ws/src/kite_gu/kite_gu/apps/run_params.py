@@ -7,7 +7,10 @@ Values are parsed as YAML scalars (``--set wind.speed=6``, ``--set control.retra
 ``--fault`` takes the fault syntax of docs/faults.md: sensor and actuator faults go to
 ``sim.faults``, wind faults to the wind events; process faults (``kill:``, ``stop:``) are
 written one per line to ``--process-faults`` for the script that runs them. A bad key, type,
-value or fault exits with code 2 and a message naming it; nothing is written then.
+value or fault exits with code 2 and a message naming it; nothing is written then. The
+``--set`` and ``--fault`` handling is :func:`kite_gu.scenario.build`'s (the scenario options of
+``scripts/full_cycle.sh`` and ``scripts/run.sh``, which :mod:`kite_gu.apps.full_cycle_args`
+parses); ``scripts/netns_split.sh`` writes its parameter file with this tool.
 """
 
 from __future__ import annotations
@@ -16,11 +19,8 @@ import argparse
 import sys
 from pathlib import Path
 
-import yaml
-
+from kite_gu import scenario
 from kite_gu.core.errors import ConfigError
-from kite_gu.core.faults import with_faults
-from kite_gu.core.params import load_params, replace_path, to_mapping
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -32,15 +32,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--process-faults", metavar="FILE", help="where to write kill/stop faults")
     args = ap.parse_args(argv)
     try:
-        params = load_params(args.base)
-        for item in args.set:
-            key, sep, text = item.partition("=")
-            if not sep or not key:
-                raise ConfigError(f"--set {item!r}: expected KEY=VALUE")
-            value = yaml.safe_load(text)
-            params = replace_path(params, key, value)
-        params, procs = with_faults(params, args.fault)
-        params = load_params(to_mapping(params))  # cross-field checks on the whole
+        sc = scenario.build(args.base, sets=args.set, faults=args.fault, base_option="--base")
+        params, procs = sc.params, sc.process_faults
         if procs and not args.process_faults:
             raise ConfigError(
                 f"--fault {procs[0].text()}: process faults need a script to run them"
@@ -50,10 +43,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.process_faults:
         Path(args.process_faults).write_text("".join(f.text() + "\n" for f in procs))
-    Path(args.out).write_text(
-        "# Parameters of this run (kite_gu SystemParams), written by kite_gu.apps.run_params\n"
-        + yaml.safe_dump(to_mapping(params), sort_keys=False, default_flow_style=None, width=100)
-    )
+    Path(args.out).write_text(scenario.params_yaml(params, "kite_gu.apps.run_params"))
     return 0
 
 

@@ -29,18 +29,16 @@ sign, so one law serves both sides.
 
 from __future__ import annotations
 
-import bisect
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
-from . import robust
-from .equilibrium import NoEquilibrium, steering_for_elevation
+from . import laws
 from .errors import ConfigError
 from .estimator import Estimate
+from .ground_view import ground_view
 from .params import ControlParams, RetractionParams, SystemParams
 from .records import builder
+from .reel_limit import ReelInTable, reel_in_table
 
 _TWO_PI = 2.0 * math.pi
 _HALF_PI = 0.5 * math.pi
@@ -62,6 +60,7 @@ MODE_ELEVATION = "elevation"
 MODE_RECOVER_LOW = "recover_low"
 MODE_RECOVER_HIGH = "recover_high"
 MODE_NEUTRAL = "neutral"
+MODE_PARK = "park"
 
 
 def wrap(a: float) -> float:
@@ -128,135 +127,63 @@ class TargetGuidance:
 
 
 # --------------------------------------------------------------------------------------------
-# Elevation controller design: gains and scheduled delta_eq
+# Elevation controller design: gains, feed-forward and the nominal masses
 # --------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
 class ElevationDesign:
-    """Gains ``K > 0`` (``delta_ref = delta_eq - K x'``, left side) and the feed-forward
-    ``delta_eq(r)`` (left side) of the elevation controller."""
+    """How the elevation controller is set up (left side; mirrored on the right).
 
+    ``schedule = "scheduled"``: ``K = kappa / C_hat`` with ``C_hat`` the plant gain of
+    Proposition 1 from the measured line force (:func:`kite_gu.core.laws.measured_elevation_gain`),
+    so ``C K`` stays near ``kappa`` at any wind and line length; ``"fixed"``: ``K = k``.
+    ``k`` holds the fixed gains ``K > 0`` [m/rad, m s/rad] (this model's sign) and ``kappa`` the
+    normalized ones [1/s^2, 1/s]; ``kappa_i`` [1/s^3] the integral gain on ``theta_ref - theta``
+    (normalized like ``kappa`` with either schedule: ``delta_I' = -(kappa_i / C_hat) (theta_ref
+    - theta)``), 0 for none.
+    """
+
+    schedule: str
     k: tuple[float, float]
-    lengths: tuple[float, ...]
-    delta_eq: tuple[float, ...]
-    c_theta: float
-    note: str
-    op_lengths: tuple[float, ...] = ()
-    op_azimuths: tuple[float, ...] = ()
-    """where the transition hands over: azimuth from the wind ``phi - phi_W`` [rad] of the
-    static wing at ``theta_ref`` (left side) at the design wind and the transition's final
-    reel-in speed (the retraction's design speed, at least ``transition.final_speed``), at
-    the line lengths ``op_lengths`` [m]; empty if no static position exists there"""
-
-    def feedforward(self, r: float) -> float:
-        """``delta_eq`` at line length ``r`` [m], linear between the design lengths and held
-        beyond them (plain Python: this runs every control period)."""
-        return _interp(self.lengths, self.delta_eq, r, 0.0)
-
-    def operating_azimuth(self, r: float) -> float:
-        """Azimuth from the wind [rad] of the retraction operating point at line length ``r``
-        [m] (left side; interpolated as :meth:`feedforward`), NaN if there is none."""
-        return _interp(self.op_lengths, self.op_azimuths, r, math.nan)
-
-
-def _interp(xs: tuple[float, ...], ys: tuple[float, ...], x: float, empty: float) -> float:
-    """``ys(x)`` linear between the points, held beyond them; ``empty`` without points."""
-    if not xs:
-        return empty
-    if x <= xs[0]:
-        return ys[0]
-    if x >= xs[-1]:
-        return ys[-1]
-    i = bisect.bisect_right(xs, x)
-    x0, x1 = xs[i - 1], xs[i]
-    return ys[i - 1] + (ys[i] - ys[i - 1]) * (x - x0) / (x1 - x0)
+    kappa: tuple[float, float]
+    kappa_i: float
+    note: str = ""
 
 
 def design_elevation(params: SystemParams) -> ElevationDesign:
-    """Gains and feed-forward of the elevation controller from the configuration.
-
-    ``gain_source = "lq"``: LQ with identity weights on ``eqn:UncertainLinSystem`` at
-    ``(design_length, design_reel_speed, theta_ref)``, with the steering gain ``C`` measured
-    on the model at that equilibrium (finite difference of ``theta_ddot`` over ``delta``).
-    ``feedforward = "equilibrium"``: the steering that holds ``theta_ref`` at the left border at
-    the design wind and reel speed, at five line lengths between the supervisor's minimum and
-    maximum (reeling in) and interpolated linearly in ``r``.
-    """
-    c = params.control
-    rp = c.retraction
-    sup = c.supervisor
+    """The elevation controller's setup from the configuration (no wind: nothing of the
+    simulated world is read; see :class:`ElevationDesign`)."""
+    rp = params.control.retraction
     sign = -1.0 if rp.k_sf_convention == "printed" else 1.0
-    c_theta = math.nan
-    note = ""
-    lengths: tuple[float, ...] = ()
-    deltas: tuple[float, ...] = ()
-    elevation = rp.controller == "elevation"
-    need_ff = (elevation and rp.feedforward == "equilibrium") or (
-        not elevation and rp.velocity_angle_feedforward == "equilibrium"
+    k = (sign * rp.k_sf[0], sign * rp.k_sf[1])
+    kappa = (rp.scheduled_gains[0], rp.scheduled_gains[1])
+    note = (
+        f"K = kappa / C_hat, kappa = [{kappa[0]:g}, {kappa[1]:g}], kappa_i = {rp.integral_gain:g}"
+        if rp.elevation_gains == "scheduled"
+        else f"K = [{k[0]:g}, {k[1]:g}] (fixed), kappa_i = {rp.integral_gain:g}"
     )
-    grid = np.linspace(sup.min_length, sup.max_length, 5)
-    op_lengths: tuple[float, ...] = ()
-    op_azimuths: tuple[float, ...] = ()
-    if c.transition.operating_point == "equilibrium":
-        op_speed = -max(abs(rp.design_reel_speed), c.transition.final_speed)
-        ls, az = [], []
-        for r in grid:
-            try:
-                eq = steering_for_elevation(
-                    params, c.theta_ref, float(r), op_speed, rp.design_wind_speed
-                )
-            except NoEquilibrium:
-                continue
-            ls.append(float(r))
-            az.append(float(wrap(eq.phi - params.wind.direction)))
-        op_lengths, op_azimuths = tuple(ls), tuple(az)
-    if need_ff or (elevation and rp.gain_source == "lq"):
-        ls, ds = [], []
-        for r in grid:
-            try:
-                eq = steering_for_elevation(
-                    params, c.theta_ref, float(r), rp.design_reel_speed, rp.design_wind_speed
-                )
-            except NoEquilibrium as exc:
-                note += f"no equilibrium at r={r:.0f} m ({exc}); "
-                continue
-            ls.append(float(r))
-            ds.append(eq.delta)
-        if need_ff:
-            if not ls:
-                raise ConfigError(
-                    "control.retraction.feedforward: no static position holds theta_ref="
-                    f"{c.theta_ref} rad at W0={rp.design_wind_speed} m/s, reel speed "
-                    f"{rp.design_reel_speed} m/s (docs/model.md: maximum reel-in speed); use "
-                    "feedforward: none or a slower design_reel_speed"
-                )
-            lengths, deltas = tuple(ls), tuple(ds)
-    if elevation and rp.gain_source == "lq":
-        c_theta = _measured_c_theta(params)
-        k = robust.lq_design_at(c.theta_ref, rp.design_length, rp.design_reel_speed, c_theta)
-        k1, k2 = float(k[0]), float(k[1])
-        note += f"LQ at r={rp.design_length} m, r_dot={rp.design_reel_speed} m/s, C={c_theta:.4f}"
-    else:
-        k1, k2 = sign * rp.k_sf[0], sign * rp.k_sf[1]
-    return ElevationDesign((k1, k2), lengths, deltas, c_theta, note, op_lengths, op_azimuths)
+    return ElevationDesign(rp.elevation_gains, k, kappa, rp.integral_gain, note)
 
 
-def _measured_c_theta(params: SystemParams) -> float:
-    """``C`` of ``eqn:C_gain`` as the model has it at the design point: ``-d theta_ddot / d
-    delta`` at the border equilibrium (left side)."""
-    from .equilibrium import _Problem
+class NominalMasses:
+    """Masses of the nominal model at line length ``r``: the inertia ``m_i`` of
+    ``eqn:THdd_dyn`` and the weight-carrying ``m_g`` (the wing and the lines' shares, as in
+    ``docs/model.md``) [kg]. The ground unit knows the wing and lines it flies."""
 
-    c = params.control
-    rp = c.retraction
-    eq = steering_for_elevation(
-        params, c.theta_ref, rp.design_length, rp.design_reel_speed, rp.design_wind_speed
-    )
-    pb = _Problem(params, rp.design_length, rp.design_reel_speed, rp.design_wind_speed)
-    h = 1e-3
-    up = pb.accel(eq.theta, eq.phi, eq.delta + h)[0]
-    dn = pb.accel(eq.theta, eq.phi, eq.delta - h)[0]
-    return -(up - dn) / (2.0 * h)
+    def __init__(self, params: SystemParams):
+        w, t = params.wing, params.tether
+        self.m = w.mass
+        self.per_m = laws.line_mass(t.n_lines, t.density, t.diameter, 1.0)
+        self.fi, self.fg = t.inertia_mass_fraction, t.gravity_mass_fraction
+        self.span = w.span
+        self.g = params.environment.gravity
+
+    def inertia(self, r: float) -> float:
+        return self.m + self.fi * self.per_m * r
+
+    def gravity(self, r: float) -> float:
+        return self.m + self.fg * self.per_m * r
 
 
 # --------------------------------------------------------------------------------------------
@@ -287,10 +214,20 @@ class ControlOutput:
     cycle: int
     feedforward: float
     reel_in_scale: float = 1.0
-    """reel-in speed setting for the reeling, 0-1: in retraction the fraction of the set reel-in
-    speed it may use (< 1 while the wing overflies); in the transition how far the speed
-    reference has moved from ``reeling.transition_speed`` (0) to ``reeling.retraction_speed``
+    """reel-in speed setting for the reeling, 0-1: in retraction the fraction of the scheduled
+    reel-in speed it may use (< 1 while the wing overflies); in the transition how far the speed
+    reference has moved from ``reeling.transition_speed`` (0) to the scheduled reel-in speed
     (1) as the wing approaches the border"""
+    reel_in_speed: float = math.nan
+    """the retraction's reel-in speed [m/s, > 0] picked from the wind estimate: the requested
+    ``reeling.retraction_speed``, or slower where no static position at ``theta_ref`` exists
+    with the margin (:mod:`kite_gu.core.reel_limit`)"""
+    k1: float = math.nan
+    """elevation gains in use [m/rad] (NaN outside the elevation law)"""
+    k2: float = math.nan
+    """[m s/rad]"""
+    integral: float = 0.0
+    """the elevation law's integral term [m] (left side)"""
 
 
 _make_output = builder(ControlOutput)  # ControlOutput(...), all fields, faster (see records)
@@ -314,11 +251,24 @@ class Supervisor:
     below it.
     """
 
-    def __init__(self, params: SystemParams, design: ElevationDesign | None = None):
+    def __init__(
+        self,
+        params: SystemParams,
+        design: ElevationDesign | None = None,
+        table: ReelInTable | None = None,
+    ):
+        params = ground_view(params)  # no oracle: the simulated world stays hidden
         self.params = params
         self.c: ControlParams = params.control
         self.rp: RetractionParams = self.c.retraction
+        self.reel = self.c.reeling
         self.design = design if design is not None else design_elevation(params)
+        self.masses = NominalMasses(params)
+        # the reel-in speed limit per wind (equilibrium solver on the nominal plant, cached)
+        need_table = self.reel.reel_in_schedule == "wind" or (
+            self.c.transition.operating_point == "equilibrium"
+        )
+        self.table = table if table is not None else (reel_in_table(params) if need_table else None)
         self.guidance = TargetGuidance()
         self.reset()
 
@@ -327,10 +277,20 @@ class Supervisor:
         self.cycle = 0  # completed cycles
         self.side = 1.0
         self.phase_start = 0.0
-        self.launch = False
+        # a traction phase begins with the launch gain until the wing is downwind, the first
+        # one too (the wing may start away from the wind)
+        self.launch = phase == TRACTION
         self.recover = 0  # +1 low, -1 high, 0 none
         self._invalid_since = math.nan
         self._reel_in_scale = 1.0
+        self._reel_in_speed = math.nan
+        self._integral = 0.0
+        self._power_raise = 0.0
+        self._floor_raise = 0.0
+        self._t_last = math.nan
+        self._dt = 0.0
+        self._settled_since = math.nan
+        self._vel_lp = (math.nan, math.nan)
         self._resume = phase
         self._started = False
         self.last: ControlOutput | None = None
@@ -343,6 +303,8 @@ class Supervisor:
     def update(self, t: float, est: Estimate) -> ControlOutput:
         """One control step at time ``t`` [s] with the estimate ``est``."""
         c, sup = self.c, self.c.supervisor
+        last, self._t_last = self._t_last, t
+        self._dt = min(max(t - last, 0.0), 0.1) if last == last else 0.0
         # --- estimate health -> safe --------------------------------------------------------
         if not est.valid:
             if self._invalid_since != self._invalid_since:
@@ -365,6 +327,8 @@ class Supervisor:
             and est.gamma_r == est.gamma_r
             and est.theta_dot == est.theta_dot
         )
+        if self.phase == SAFE and finite and est.angles_ok and sup.safe_elevation > 0.0:
+            return self._park(t, est)
         if self.phase == SAFE or not finite:  # nothing to steer by: neutral
             return self._out(t, MODE_NEUTRAL, 0.0, math.nan, math.nan, math.nan, math.nan, 0.0)
 
@@ -383,16 +347,12 @@ class Supervisor:
             else:
                 self.side = side_sign(side)
             self._enter(TRANSITION, t)
+            self._vel_lp, self._settled_since = (math.nan, math.nan), math.nan
         elif self.phase == TRANSITION and (
-            (
-                self.side * phi_rel > self._border(est.r)[3]
-                and abs(est.theta - c.theta_ref) < c.transition.done_elevation_error
-                and est.r * math.hypot(est.theta_dot, math.cos(est.theta) * est.phi_dot)
-                < c.transition.done_speed
-            )
-            or t - self.phase_start > c.transition.timeout
+            self._settled(t, est, phi_rel) or t - self.phase_start > c.transition.timeout
         ):
             self._enter(RETRACTION, t)
+            self._integral = 0.0
         elif self.phase == RETRACTION and est.r <= sup.min_length:
             self.cycle += 1
             if sup.cycles and self.cycle >= sup.cycles:
@@ -402,7 +362,8 @@ class Supervisor:
                 self.launch = True
                 self.guidance.reset(phi_rel, est.gamma)
 
-        self._reel_in_scale = self._reel_in(phi_rel, est.r)
+        self._reel_in_speed = self._schedule_reel_in(est)
+        self._reel_in_scale = self._reel_in(phi_rel, est.r, est.wind_speed)
 
         # --- elevation recoveries -------------------------------------------------------------
         if self.recover == 0:
@@ -426,11 +387,74 @@ class Supervisor:
             return self._velocity_angle(t, est, phi_rel)
         return self._elevation(t, est)
 
-    def _border(self, r: float) -> tuple[float, float, float, float]:
+    def _settled(self, t: float, est: Estimate, phi_rel: float) -> bool:
+        """The transition's hand-over test: the wing has been nearly static near ``theta_ref``
+        (``|theta - theta_ref| < done_elevation_error``, tangential speed below
+        ``done_speed``) for ``done_dwell`` seconds, out of the power zone
+        (``side (phi - phi_W)`` above the hand-over azimuth). Static is what the elevation
+        controller needs (Assumption 1 of Proposition 1); the measured speed says it where an
+        error of the estimated wind direction would move a test on the azimuth alone."""
+        tr = self.c.transition
+        # The rate estimates are noisy on a long line (r times the rate noise), and the norm of
+        # noisy rates is biased up: the two tangential velocity components are low-passed over
+        # the dwell time, then the speed is taken.
+        vn, ve = est.r * est.theta_dot, est.r * math.cos(est.theta) * est.phi_dot
+        fn, fe = self._vel_lp
+        if fn != fn or not (vn == vn and ve == ve):
+            fn, fe = vn, ve
+        else:
+            k = min(1.0, self._dt / max(tr.done_dwell, 0.1))
+            fn, fe = fn + k * (vn - fn), fe + k * (ve - fe)
+        self._vel_lp = (fn, fe)
+        ok = (
+            self.side * phi_rel > self._border(est.r, est.wind_speed)[3]
+            and abs(est.theta - self.c.theta_ref) < tr.done_elevation_error
+            and math.hypot(fn, fe) < tr.done_speed
+        )
+        if not ok:
+            self._settled_since = math.nan
+            return False
+        if self._settled_since != self._settled_since:
+            self._settled_since = t
+        return t - self._settled_since >= tr.done_dwell
+
+    def _schedule_reel_in(self, est: Estimate) -> float:
+        """The retraction's reel-in speed [m/s, > 0] (``control.reeling.reel_in_schedule``).
+
+        ``wind``: the requested speed, but at most ``reel_in_margin`` times the largest one at
+        which a static position at ``theta_ref`` exists for the estimated wind speed at the wing
+        and the measured line length (:class:`~kite_gu.core.reel_limit.ReelInTable`), and at
+        most the speed whose static wing sits ``max_static_azimuth`` from the wind (reeling in
+        faster moves it further upwind of the GU), not below ``min_reel_in_speed`` (nor above
+        the requested speed). Without a wind estimate
+        the last value holds (the requested speed before the first one). ``fixed``: the
+        requested speed."""
+        req = -self.reel.retraction_speed
+        if self.reel.reel_in_schedule != "wind":
+            return req
+        vmax = self.table.max_reel_in(est.wind_speed, est.r)
+        if vmax != vmax:
+            last = self._reel_in_speed
+            return req if last != last else last
+        v = min(req, self.reel.reel_in_margin * vmax)
+        v_az = self.table.speed_for_azimuth(est.wind_speed, est.r, self.reel.max_static_azimuth)
+        if v_az == v_az:
+            v = min(v, v_az)
+        return min(req, max(v, self.reel.min_reel_in_speed))
+
+    def _operating_azimuth(self, est_wind: float, r: float) -> float:
+        """Azimuth from the wind [rad] of the static wing at ``theta_ref`` reeled in at the
+        scheduled speed (reel-in table), NaN if unknown."""
+        if self.table is None:
+            return math.nan
+        return self.table.static_azimuth(est_wind, r, self._reel_in_speed)
+
+    def _border(self, r: float, wind: float = math.nan) -> tuple[float, float, float, float]:
         """Angles from the wind [rad] that shape the transition at line length ``r``: the
         target, the start and the end of the reel-in ramp and the hand-over
-        (``control.transition``), each moved in to the retraction operating point
-        (:meth:`ElevationDesign.operating_azimuth`) where that lies nearer the wind."""
+        (``control.transition``), each moved in to the retraction operating point (the static
+        position at the scheduled reel-in speed and the estimated wind ``wind``) where that lies
+        nearer the wind."""
         tr = self.c.transition
         target, a0, a1, done = (
             tr.target_azimuth,
@@ -438,14 +462,14 @@ class Supervisor:
             tr.reel_in_full_azimuth,
             tr.done_azimuth,
         )
-        op = self.design.operating_azimuth(r) if tr.operating_point == "equilibrium" else math.nan
+        op = self._operating_azimuth(wind, r) if tr.operating_point == "equilibrium" else math.nan
         if op == op:
             target, a1 = min(target, op), min(a1, op)
             done = min(done, op - tr.done_margin)
             a0 = min(a0, 0.5 * a1)
         return target, a0, a1, done
 
-    def _reel_in(self, phi_rel: float, r: float) -> float:
+    def _reel_in(self, phi_rel: float, r: float, wind: float) -> float:
         """Where the reel-in speed stands, from the wing's angle from the wind on its side,
         ``past = side (phi - phi_W)`` (0-1, see :attr:`ControlOutput.reel_in_scale`).
 
@@ -459,14 +483,26 @@ class Supervisor:
         """
         past = self.side * phi_rel
         if self.phase == TRANSITION:
-            _, a0, a1, _ = self._border(r)
+            _, a0, a1, _ = self._border(r, wind)
             return min(1.0, max(0.0, (past - a0) / (a1 - a0)))
         sup = self.c.supervisor
         a0, a1 = sup.overfly_azimuth, sup.overfly_stop_azimuth
         return min(1.0, max(0.0, (a1 - past) / (a1 - a0)))
 
     # ----------------------------------------------------------------------------------------
-    def _out(self, t, mode, delta, gamma_ref, error, target_phi, target_theta, ff):
+    def _out(
+        self,
+        t,
+        mode,
+        delta,
+        gamma_ref,
+        error,
+        target_phi,
+        target_theta,
+        ff,
+        k1=math.nan,
+        k2=math.nan,
+    ):
         out = _make_output(
             t,
             self.phase,
@@ -481,6 +517,10 @@ class Supervisor:
             self.cycle,
             ff,
             self._reel_in_scale,
+            self._reel_in_speed,
+            k1,
+            k2,
+            self._integral,
         )
         self.last = out
         return out
@@ -492,33 +532,38 @@ class Supervisor:
     def _traction(self, t: float, est: Estimate, phi_rel: float) -> ControlOutput:
         tp = self.c.traction
         self.guidance.update(phi_rel, tp.target_azimuth)
-        theta_t = tp.target_elevation + tp.target_elevation_slope * max(
-            0.0, est.r - tp.target_reference_length
+        theta_t = (
+            tp.target_elevation
+            + tp.target_elevation_slope * max(0.0, est.r - tp.target_reference_length)
+            + self._power_raise_update(est)
+            + self._floor_raise_update(est)
         )
         phi_t = est.phi_w + self.guidance.target * tp.target_azimuth
         g_ref = bearing(est.theta, est.phi, theta_t, phi_t)
         e = self.guidance.error(g_ref, est.gamma)
         if self.launch and abs(phi_rel) < tp.target_azimuth:
             self.launch = False
-        gain = tp.launch_gain if self.launch else tp.gain
-        delta = self._sat(gain * e, tp.delta_max)
+        gain = (tp.launch_gain if self.launch else tp.gain) * self._gain_scale(est)
+        ff = self._gravity_compensation(est, est.gamma)
+        delta = self._sat(gain * e + ff, tp.delta_max)
         mode = MODE_LAUNCH if self.launch else MODE_FIGURE_EIGHT
-        return self._out(t, mode, delta, g_ref, e, phi_t, theta_t, 0.0)
+        return self._out(t, mode, delta, g_ref, e, phi_t, theta_t, ff)
 
     def _transition(self, t: float, est: Estimate, phi_rel: float) -> ControlOutput:
         tr = self.c.transition
         theta_t = self.c.theta_ref
         # a target point at most target_lead ahead of the wing: it climbs to theta_ref first
         # (less radial wind up there, a smaller line force), then moves out along theta_ref
-        target = self._border(est.r)[0]
+        target = self._border(est.r, est.wind_speed)[0]
         if tr.target_lead > 0.0:
             target = min(target, self.side * phi_rel + tr.target_lead)
         phi_t = est.phi_w + self.side * target
         g_ref = bearing(est.theta, est.phi, theta_t, phi_t)
         g = est.gamma_r if tr.feedback == "gamma_r" else est.gamma
         e = wrap(g_ref - g)
-        delta = self._sat(tr.gain * e, self.c.traction.delta_max)
-        return self._out(t, MODE_BORDER, delta, g_ref, e, phi_t, theta_t, 0.0)
+        ff = self._gravity_compensation(est, g)
+        delta = self._sat(tr.gain * e + ff, self.c.traction.delta_max)
+        return self._out(t, MODE_BORDER, delta, g_ref, e, phi_t, theta_t, ff)
 
     def _recovery(self, t: float, est: Estimate, phi_rel: float) -> ControlOutput:
         tp = self.c.traction
@@ -529,26 +574,158 @@ class Supervisor:
             g_ref = bearing(est.theta, est.phi, self.c.supervisor.min_elevation, est.phi_w)
             mode = MODE_RECOVER_HIGH
         e = wrap(g_ref - est.gamma)
-        delta = self._sat(tp.launch_gain * e, tp.delta_max)
-        return self._out(t, mode, delta, g_ref, e, math.nan, math.nan, 0.0)
+        ff = self._gravity_compensation(est, est.gamma)
+        delta = self._sat(tp.launch_gain * e + ff, tp.delta_max)
+        return self._out(t, mode, delta, g_ref, e, math.nan, math.nan, ff)
+
+    def _power_raise_update(self, est: Estimate) -> float:
+        """Raise of the figure-eights' target elevation [rad] while the generator runs at its
+        power limit (strong wind; ``traction.power_limit_fraction``).
+
+        A drum at its power limit cannot brake the line enough: it reels out fast at a force
+        the limit sets low, so the traction force drops towards the retraction's. Flying the
+        eights higher lowers the wind along the line, and with it the reel-out speed at the
+        force the drum can hold. The raise integrates the measured mechanical power ``F r_dot``
+        above the limit (and decays below it) at ``power_raise_rate``, bounded by
+        ``max_power_raise``."""
+        tp = self.c.traction
+        if not tp.max_power_raise > 0.0:
+            return 0.0
+        p = est.line_force * est.r_dot
+        if p == p and self._dt > 0.0:
+            lim = tp.power_limit_fraction * self.params.main_drum.power_max
+            step = tp.power_raise_rate * (p - lim) / lim * self._dt
+            self._power_raise = min(max(self._power_raise + step, 0.0), tp.max_power_raise)
+        return self._power_raise
+
+    def _floor_raise_update(self, est: Estimate) -> float:
+        """Raise of the figure-eights' target elevation [rad] that keeps their lowest part
+        above ``traction.elevation_floor``: in light wind the weight of wing and lines makes
+        the eights sag below their targets. While the wing is, or ``floor_lookahead`` seconds
+        of its present descent would take it, below the floor the raise grows by
+        ``floor_raise_gain`` times the depth per second; otherwise it decays at
+        ``floor_raise_decay``; at most ``max_floor_raise``."""
+        tp = self.c.traction
+        if not tp.max_floor_raise > 0.0 or self._dt <= 0.0:
+            return self._floor_raise
+        # the elevation a short time ahead: a dive towards the floor raises the targets before
+        # the wing gets there
+        below = tp.elevation_floor - (est.theta + tp.floor_lookahead * min(est.theta_dot, 0.0))
+        if below > 0.0:
+            step = tp.floor_raise_gain * below * self._dt
+        else:
+            step = -tp.floor_raise_decay * self._dt
+        self._floor_raise = min(max(self._floor_raise + step, 0.0), tp.max_floor_raise)
+        return self._floor_raise
+
+    def _gain_scale(self, est: Estimate) -> float:
+        """Factor on the traction gains for light wind: the steering gain ``K`` of
+        ``eqn:GammaDotLawCoeffs1`` grows with the apparent wind, ``|W_a| ~ sqrt(F + m_g g
+        sin(theta))`` (the measured aerodynamic load), so below ``gain_reference_force`` the
+        gain rises as ``sqrt(reference / load)``, at most ``max_gain_scale`` times."""
+        tp = self.c.traction
+        f = est.line_force
+        if not tp.gain_reference_force > 0.0 or f != f:
+            return 1.0
+        m = self.masses
+        load = max(f, 0.0) + m.gravity(est.r) * m.g * math.sin(est.theta)
+        if load >= tp.gain_reference_force:
+            return 1.0
+        return min(math.sqrt(tp.gain_reference_force / max(load, 1.0)), tp.max_gain_scale)
+
+    def _park(self, t: float, est: Estimate) -> ControlOutput:
+        """``safe`` with the line angles still good (a drum or load-cell dropout, a stale wind
+        estimate): steer towards ``supervisor.safe_elevation`` downwind, high in the wind
+        window where the line force is low, with the launch gain, instead of flying blind with
+        neutral steering (the reeling holds the line)."""
+        theta_t = self.c.supervisor.safe_elevation
+        g_ref = bearing(est.theta, est.phi, theta_t, est.phi_w)
+        e = wrap(g_ref - est.gamma)
+        delta = self._sat(self.c.traction.launch_gain * e, self.c.traction.delta_max)
+        return self._out(t, MODE_PARK, delta, g_ref, e, est.phi_w, theta_t, 0.0)
+
+    def _gravity_compensation(self, est: Estimate, gamma: float) -> float:
+        """Steering that cancels the turn gravity gives a wing flying at velocity angle
+        ``gamma`` (the term ``T`` of ``eqn:GammaDotLaw``), from the measured line force [m]
+        (``traction.gravity_compensation``; 0 without a force).
+
+        ``T = g cos(theta) sin(gamma) / |W_a|`` over the steering gain ``K`` of
+        ``eqn:GammaDotLawCoeffs1``, with the aerodynamic load ``0.5 rho A C_L |W_a|^2`` taken
+        from the measured force as in :func:`kite_gu.core.laws.load_feedforward` (to the
+        factors ``1 + 1/E_eq^2`` of the two formulas): ``-d_s m_g g cos(theta) sin(gamma) /
+        (F + m_g g sin(theta))``. At the border (``gamma = pi/2``) it is the retraction's
+        feed-forward; in light wind it is what lets the wing turn up against its weight and
+        that of its lines."""
+        f = est.line_force
+        if self.c.traction.gravity_compensation != "load" or f != f:
+            return 0.0
+        m = self.masses
+        return laws.load_feedforward(f, est.theta, m.gravity(est.r), m.span, m.g) * math.sin(gamma)
+
+    def _load_feedforward(self, est: Estimate) -> float:
+        """Steering that holds the wing at ``theta_ref`` from the measured line force
+        (:func:`kite_gu.core.laws.load_feedforward`, left side) [m]; 0 without a force."""
+        f = est.line_force
+        if f != f:
+            return 0.0
+        m = self.masses
+        return laws.load_feedforward(f, self.c.theta_ref, m.gravity(est.r), m.span, m.g)
 
     def _velocity_angle(self, t: float, est: Estimate, phi_rel: float) -> ControlOutput:
+        """``eqn:GA_Ref_Retract`` and ``eqn:VelocityAngleCtrlLaw`` (left side, mirrored by
+        ``s``). The reference is taken about the regularized velocity angle a static wing has
+        where the wing is (``retraction.velocity_angle_reference``): ``pi/2`` at the border,
+        as in the paper, or in general its orientation ``beta`` (``eqn:beta``) at the wing's
+        azimuth from the wind and ``theta_ref``, which is ``pi/2`` at the border and larger
+        once reeling in has carried the wing upwind of it; the saturation moves with it."""
         rp, s = self.rp, self.side
+        base = _HALF_PI
+        if rp.velocity_angle_reference == "static":
+            d = s * phi_rel
+            base = math.atan2(math.sin(d), math.sin(self.c.theta_ref) * math.cos(d))
         # eqn:GA_Ref_Retract (left side; mirrored by s)
-        ref = rp.k_theta * (self.c.theta_ref - est.theta) + _HALF_PI
-        ref = min(max(ref, rp.gamma_min), rp.gamma_max)
+        ref = rp.k_theta * (self.c.theta_ref - est.theta) + base
+        ref = min(max(ref, base - _HALF_PI + rp.gamma_min), base - _HALF_PI + rp.gamma_max)
         # eqn:VelocityAngleCtrlLaw in mirrored coordinates: gamma' = s gamma_r, delta = s delta'
         e = wrap(ref - s * est.gamma_r)
-        ff = self.design.feedforward(est.r) if rp.velocity_angle_feedforward != "none" else 0.0
+        ff = self._load_feedforward(est) if rp.velocity_angle_feedforward == "load" else 0.0
         delta = self._sat(s * (ff + rp.gain * e), rp.max_steering)
         return self._out(t, MODE_VELOCITY_ANGLE, delta, s * ref, s * e, math.nan, math.nan, s * ff)
 
     def _elevation(self, t: float, est: Estimate) -> ControlOutput:
-        rp, s = self.rp, self.side
-        k1, k2 = self.design.k
-        ff = self.design.feedforward(est.r) if rp.feedforward == "equilibrium" else 0.0
+        """``eqn:K_statefeedback`` about the equilibrium, ``delta = delta_eq + delta_I - K x'``
+        with ``x' = [theta_ref - theta, -theta_dot]`` (left side, mirrored by ``s``):
+        ``delta_eq`` from the measured line force (Proposition 1, ``retraction.feedforward``),
+        ``K`` scheduled on the plant gain ``C_hat`` measured the same way (or fixed), and an
+        integral ``delta_I' = -(kappa_i / C_hat)(theta_ref - theta)`` that takes out what the
+        feed-forward misses; it stops while the output saturates and is bounded by
+        ``integral_limit`` (anti-windup)."""
+        rp, s, d = self.rp, self.side, self.design
+        dt = self._dt
+        m = self.masses
+        f = est.line_force
+        c_hat = (
+            laws.measured_elevation_gain(
+                f, est.theta, est.r, m.inertia(est.r), m.gravity(est.r), m.span, m.g
+            )
+            if f == f
+            else math.nan
+        )
+        if d.schedule == "scheduled" and c_hat == c_hat:
+            k1, k2 = d.kappa[0] / c_hat, d.kappa[1] / c_hat
+        else:
+            k1, k2 = d.k
+        ff = self._load_feedforward(est) if rp.feedforward == "load" else 0.0
         x1 = self.c.theta_ref - est.theta
         x2 = -est.theta_dot
-        # eqn:K_statefeedback about the equilibrium (left side), mirrored by s
-        delta = self._sat(s * (ff - (k1 * x1 + k2 * x2)), rp.max_steering)
-        return self._out(t, MODE_ELEVATION, delta, math.nan, x1, math.nan, math.nan, s * ff)
+        raw = ff + self._integral - (k1 * x1 + k2 * x2)
+        lim = rp.max_steering
+        if d.kappa_i > 0.0 and c_hat == c_hat and dt > 0.0:
+            step = -(d.kappa_i / c_hat) * x1 * dt
+            # anti-windup: no integration further into a saturated output
+            if not ((raw >= lim and step > 0.0) or (raw <= -lim and step < 0.0)):
+                il = rp.integral_limit
+                self._integral = min(max(self._integral + step, -il), il)
+                raw = ff + self._integral - (k1 * x1 + k2 * x2)
+        delta = self._sat(s * raw, lim)
+        return self._out(t, MODE_ELEVATION, delta, math.nan, x1, math.nan, math.nan, s * ff, k1, k2)

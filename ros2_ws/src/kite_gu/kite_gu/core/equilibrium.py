@@ -234,12 +234,13 @@ def max_reel_in_speed(
             return False
 
     # Existence is not monotone near zero (in light wind reeling in can create the
-    # equilibrium), so scan coarsely for the largest speed that has one, then bisect its edge.
+    # equilibrium), so find the largest speed of a coarse grid that has one (scanning down from
+    # the top, the first found), then bisect its edge.
     grid = np.arange(0.0, upper + 1e-9, 0.25)
-    found = [v for v in grid if exists(float(v))]
-    if not found:
+    found = next((float(v) for v in grid[::-1] if exists(float(v))), None)
+    if found is None:
         return 0.0
-    lo = float(found[-1])
+    lo = found
     hi = min(lo + 0.25, upper)
     if lo >= upper:
         return upper

@@ -456,6 +456,11 @@ class Estimate:
         anemometer speed extrapolated to the wing height ``r sin(theta)`` [m/s]
     wind_speed_traction : float
         horizontal wind speed at the wing from the traction force model [m/s]
+    wind_speed : float
+        the wind speed at the wing the ground unit goes by (``wind_speed_source``): the
+        traction fit's while it is valid, else the anemometer's [m/s]
+    line_force : float
+        load-cell force, low-passed with ``force_time_constant`` [N]
     traction_valid : bool
         the traction estimates rest on enough traction data spread over ``phi``
     angles_ok, drums_ok, load_cell_ok, anemometer_ok : bool
@@ -486,6 +491,8 @@ class Estimate:
     phi_w_traction: float
     wind_speed_anemometer: float
     wind_speed_traction: float
+    wind_speed: float
+    line_force: float
     traction_valid: bool
     angles_ok: bool
     drums_ok: bool
@@ -521,6 +528,8 @@ class Estimator:
         self._var_len = p.length_noise_std**2
         self._var_speed = p.speed_noise_std**2
         self._use_traction = p.direction_source == "traction"
+        self._auto_direction = p.direction_source == "auto"
+        self._speed_source = p.wind_speed_source
         # Settings of update() and _output(), looked up once (the params are frozen).
         self._timeouts = (
             p.line_angle_timeout,
@@ -546,6 +555,7 @@ class Estimator:
             "anem": -math.inf,
         }
         self._wu = self._wv = self._ws = _NAN  # anemometer low-pass: wind vector, speed
+        self._force = _NAN  # load-cell low-pass
         self._t = -math.inf
         self.last: Estimate | None = None
         self.rejections = {"angles": 0, "drums": 0, "load_cell": 0, "anemometer": 0, "t": 0}
@@ -640,6 +650,11 @@ class Estimator:
             stamp = lc.stamp
             if stamp == stamp and st["load"] < stamp <= te and stamp != _INF:
                 if math.isfinite(lc.force):
+                    if stamp - st["load"] > load_timeout or self._force != self._force:
+                        self._force = lc.force
+                    else:
+                        k = 1.0 - math.exp(-(stamp - st["load"]) / self.params.force_time_constant)
+                        self._force += k * (lc.force - self._force)
                     st["load"] = stamp
                     if phase_is_traction and angles_ok and drums_ok:
                         phi, theta = (
@@ -726,13 +741,20 @@ class Estimator:
             phi_w_an = w_an = _NAN
         tr = self.traction
         tr_valid = t - tr.fit_t <= tr.params.traction_hold  # tr.valid(t)
-        if self._use_traction:
-            phi_w, dir_ok, w_sel, w_ok = tr.phi_w, tr_valid, tr.speed, tr_valid
+        # A stale anemometer's low-passed wind is held for wind_hold (it changes slowly):
+        # anemometer_ok says it is stale, the estimate stays usable meanwhile.
+        an_held = anem_ok or (ws == ws and t - self._stamp["anem"] <= p.wind_hold)
+        if self._use_traction or (self._auto_direction and tr_valid):
+            phi_w, dir_ok = tr.phi_w, tr_valid
         else:
-            # A stale anemometer's low-passed wind is held for wind_hold (it changes slowly):
-            # anemometer_ok says it is stale, the estimate stays usable meanwhile.
-            held = anem_ok or (ws == ws and t - self._stamp["anem"] <= p.wind_hold)
-            phi_w, dir_ok, w_sel, w_ok = phi_w_an, held, w_an, held
+            phi_w, dir_ok = phi_w_an, an_held
+        # The wind speed at the wing: the traction fit measures it where the wing flies (the
+        # anemometer under-reads a sheared wind), the anemometer is there from the start.
+        src = self._speed_source
+        if src == "traction" or (src == "auto" and tr_valid):
+            w_sel, w_ok = tr.speed, tr_valid
+        else:
+            w_sel, w_ok = w_an, an_held
         if not dir_ok and tr_valid:
             phi_w = tr.phi_w  # fall back to the other source; `valid` still says it is missing
         elif not dir_ok and phi_w_an == phi_w_an:
@@ -742,7 +764,7 @@ class Estimator:
         if p.c_fixed > 0.0:
             c, c_ok = p.c_fixed, True
         elif w_ok and w_sel == w_sel and r == r:
-            c, c_ok = w_sel / max(r, 1.0), True
+            c, c_ok = p.c_scale * w_sel / max(r, 1.0), True
         else:
             c, c_ok = p.c_fallback, False
 
@@ -781,6 +803,8 @@ class Estimator:
             tr.phi_w,
             w_an,
             tr.speed,
+            w_sel if w_ok else _NAN,
+            self._force,
             tr_valid,
             angles_ok,
             drums_ok,

@@ -86,3 +86,54 @@ def loyd_optimum(ccal: float, wind_radial: float) -> tuple[float, float, float]:
         4.0 / 9.0 * ccal * wind_radial**2,
         4.0 / 27.0 * ccal * wind_radial**3,
     )
+
+
+def line_mass(n_lines: int, density: float, diameter: float, r: float) -> float:
+    """Mass of ``n_lines`` straight lines of length ``r`` [m] (``tab:system_params``) [kg]."""
+    return n_lines * density * math.pi * diameter * diameter / 4.0 * r
+
+
+def measured_elevation_gain(
+    line_force: float,
+    theta: float,
+    r: float,
+    inertia_mass: float,
+    gravity_mass: float,
+    span: float,
+    g: float = 9.81,
+) -> float:
+    """Gain ``C`` of Proposition 1 (``eqn:C_gain``) with the aerodynamic load measured by the
+    load cell instead of computed from the wind [1/(m s^2)].
+
+    Near the border the aerodynamic force is nearly radial: it carries the line force ``F`` and
+    the radial share of the weight, ``0.5 rho A C_L |W_a|^2 sqrt(1 + 1/E_eq^2) = F + m_g g
+    sin(theta)``; and a wing aligned with the apparent wind sees ``W0 sin(phi) = |W_a| cos(Delta
+    alpha)`` with ``tan(Delta alpha) = 1/E_eq`` (``eqn:APP_LoverDEq``). In ``eqn:C_gain`` the two
+    factors of ``sqrt(1 + 1/E_eq^2)`` cancel::
+
+        C = (F + m_g g sin(theta)) / (r m_i d_s)
+
+    ``inertia_mass`` ``m_i`` is the mass of ``eqn:THdd_dyn`` (wing plus the lines' share),
+    ``gravity_mass`` ``m_g`` the mass whose weight the wing carries. Neither the wind speed nor
+    its direction enters: only the line force, the elevation and the line length, all measured.
+    """
+    return (max(line_force, 0.0) + gravity_mass * g * math.sin(theta)) / (r * inertia_mass * span)
+
+
+def load_feedforward(
+    line_force: float, theta: float, gravity_mass: float, span: float, g: float = 9.81
+) -> float:
+    """Steering that holds a static wing at elevation ``theta`` [rad] (left side) from the
+    measured line force ``F`` [N] [m].
+
+    Proposition 1 (``eqn:TH_dyn_approx``) at rest, ``0 = -C delta - g' cos(theta) / r`` with the
+    gravity term of the model ``g' = m_g g / m_i`` and ``C`` of
+    :func:`measured_elevation_gain`::
+
+        delta_eq = -d_s m_g g cos(theta) / (F + m_g g sin(theta))
+
+    The roll tilts the lift so that its tangential part carries the weight's tangential part;
+    it is independent of the line length and of the wind, which enter only through ``F``.
+    """
+    w = gravity_mass * g
+    return -span * w * math.cos(theta) / (max(line_force, 0.0) + w * math.sin(theta))

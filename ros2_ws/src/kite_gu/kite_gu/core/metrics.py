@@ -3,11 +3,17 @@ runner and by the bag analysis.
 
 Input: equally or unequally spaced samples (time [s], phase text, true elevation and azimuth
 [rad], line length [m], line force [N], mechanical power at the drum [W], elevation reference
-[rad] and wind direction [rad]). A *cycle* starts where a traction phase starts and ends where
+[rad] and wind direction [rad]; optionally the reel-in speed the supervisor scheduled [m/s] and
+the drum's reel-out speed [m/s]). A *cycle* starts where a traction phase starts and ends where
 the next traction phase starts (or at the end of the data); traction resumed after a ``safe``
 interruption of traction continues its cycle. A cycle without a retraction phase is
 *incomplete*. Energies integrate the drum's mechanical power ``P = T_m l_dot / r_d`` (``> 0``
 generated) with the trapezoidal rule over the samples of each phase.
+
+Signs: ``traction_energy`` and ``transition_energy`` are energies *out* (> 0 generated; the
+transition's is usually negative), ``retraction_energy`` is an energy *in* (> 0 consumed), so
+the cost of getting back to the next traction is ``retraction_energy - transition_energy`` (> 0
+spent) and ``net_energy`` is about ``traction_energy - retraction_cost``.
 """
 
 from __future__ import annotations
@@ -50,6 +56,19 @@ class CycleMetrics:
     traction_start_time: float
     retraction_start_time: float
     traction_end_time: float
+    force_ratio: float = math.nan
+    """retraction_mean_force / traction_mean_force"""
+    retraction_cost: float = math.nan
+    """energy spent from the end of traction to the next traction [J] (> 0 spent):
+    retraction_energy - transition_energy (NaN without a retraction phase)"""
+    retraction_cost_share: float = math.nan
+    """retraction_cost / traction_energy"""
+    reel_in_speed_set: float = math.nan
+    """mean over the retraction phase of the reel-in speed the supervisor scheduled [m/s]
+    (> 0 reeling in; NaN when that series is not given)"""
+    reel_in_speed_mean: float = math.nan
+    """mean measured reel-in speed over the retraction phase, minus the drum's reel-out speed
+    [m/s] (> 0 reeling in; NaN when that series is not given)"""
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -59,6 +78,16 @@ def _integrate(t: np.ndarray, y: np.ndarray) -> float:
     if t.size < 2:
         return 0.0
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+
+
+def _mean(v: np.ndarray) -> float:
+    """Mean of the finite values of ``v`` (NaN when there are none)."""
+    v = v[np.isfinite(v)]
+    return float(np.mean(v)) if v.size else math.nan
+
+
+def _ratio(a: float, b: float) -> float:
+    return a / b if (math.isfinite(a) and math.isfinite(b) and b != 0.0) else math.nan
 
 
 def _segments(phase: np.ndarray) -> list[tuple[str, int, int]]:
@@ -85,15 +114,46 @@ def cycle_metrics(
     power: np.ndarray,
     theta_ref: np.ndarray | float,
     phi_w: np.ndarray | float,
+    reel_in_speed: np.ndarray | None = None,
+    reel_speed: np.ndarray | None = None,
 ) -> list[CycleMetrics]:
-    """Metrics of every cycle in the series (see the module docstring)."""
+    """Metrics of every cycle in the series (see the module docstring).
+
+    Parameters
+    ----------
+    t : array
+        sample times [s]
+    phase : array of str
+        phase names (:data:`PHASE_NAMES`)
+    theta, phi : array
+        elevation and azimuth [rad]
+    r : array
+        line length [m]
+    force : array
+        line force [N]
+    power : array
+        mechanical power at the drum [W] (> 0 generated)
+    theta_ref : array or float
+        elevation reference [rad]
+    phi_w : array or float
+        wind direction [rad]
+    reel_in_speed : array, optional
+        the retraction reel-in speed the supervisor scheduled [m/s] (> 0 reeling in); without
+        it ``reel_in_speed_set`` is NaN
+    reel_speed : array, optional
+        the main drum's reel-out speed [m/s] (> 0 paying out); without it
+        ``reel_in_speed_mean`` is NaN
+    """
     t = np.asarray(t, dtype=float)
     n = t.size
     phase = np.asarray(phase).astype(str)
-    arrays = [np.asarray(a, dtype=float) for a in (theta, phi, r, force, power)]
+    nan = np.full(n, np.nan)
+    v_set = nan if reel_in_speed is None else np.asarray(reel_in_speed, dtype=float)
+    v_reel = nan if reel_speed is None else np.asarray(reel_speed, dtype=float)
+    arrays = [np.asarray(a, dtype=float) for a in (theta, phi, r, force, power, v_set, v_reel)]
     if any(a.shape != (n,) for a in arrays) or phase.shape != (n,):
         raise ValueError("all series must have the same length as t")
-    theta, phi, r, force, power = arrays
+    theta, phi, r, force, power, v_set, v_reel = arrays
     theta_ref = np.broadcast_to(np.asarray(theta_ref, dtype=float), (n,))
     phi_w = np.broadcast_to(np.asarray(phi_w, dtype=float), (n,))
     segs = _segments(phase)
@@ -152,6 +212,9 @@ def cycle_metrics(
             return float(t[min(i0 + idx[-1] + 1, n - 1)]) if idx.size else math.nan
 
         duration = float(tt[-1] - tt[0]) if tt.size > 1 else 0.0
+        f_tr, f_re = fmean(masks["traction"]), fmean(m_re)
+        # retraction_energy (in) - transition_energy (out): > 0 spent
+        cost = -energies["retraction"] - energies["transition"] if m_re.any() else math.nan
         out.append(
             CycleMetrics(
                 cycle=k + 1,
@@ -166,9 +229,9 @@ def cycle_metrics(
                 retraction_energy=-energies["retraction"],
                 net_energy=total,
                 mean_power=total / duration if duration > 0 else math.nan,
-                traction_mean_force=fmean(masks["traction"]),
+                traction_mean_force=f_tr,
                 traction_peak_force=fmax(masks["traction"]),
-                retraction_mean_force=fmean(m_re),
+                retraction_mean_force=f_re,
                 retraction_peak_force=fmax(m_re),
                 retraction_tracking_error=float(np.mean(err)) if err.size else math.nan,
                 min_elevation=float(np.min(theta[i0:i1])),
@@ -176,6 +239,11 @@ def cycle_metrics(
                 traction_start_time=float(t[i0]),
                 retraction_start_time=first("retraction"),
                 traction_end_time=last_end("traction"),
+                force_ratio=_ratio(f_re, f_tr),
+                retraction_cost=cost,
+                retraction_cost_share=_ratio(cost, energies["traction"]),
+                reel_in_speed_set=_mean(v_set[i0:i1][m_re]),
+                reel_in_speed_mean=_mean(-v_reel[i0:i1][m_re]),
             )
         )
     return out
@@ -194,6 +262,9 @@ TABLE_COLUMNS = (
     ("traction_peak_force", "Fmax_tr", "{:.0f}", 1.0),
     ("retraction_mean_force", "F_re N", "{:.0f}", 1.0),
     ("retraction_peak_force", "Fmax_re", "{:.0f}", 1.0),
+    ("force_ratio", "F_re/F_tr", "{:.2f}", 1.0),
+    ("reel_in_speed_mean", "v_in m/s", "{:.2f}", 1.0),
+    ("retraction_cost_share", "cost/E_out", "{:.2f}", 1.0),
     ("retraction_tracking_error", "|dth| rad", "{:.3f}", 1.0),
     ("min_elevation", "th_min", "{:.2f}", 1.0),
     ("max_azimuth_from_wind", "|dphi|max", "{:.2f}", 1.0),

@@ -97,22 +97,23 @@ class WingParams:
     span: float = param(2.7, "m", "wing span d_s", 0.0, lo_open=True, source=PAPER_SYS)
     mass: float = param(2.45, "kg", "wing mass m", 0.0, lo_open=True, source=PAPER_SYS)
     base_pitch: float = param(
-        math.radians(3.0),
+        math.radians(-0.5),
         "rad",
-        "base pitch alpha_0: angle of attack = alpha_0 + Delta_alpha (+3 deg)",
+        "base pitch alpha_0: angle of attack = alpha_0 + Delta_alpha (-0.5 deg); the paper's "
+        "second experiment flew with it 'slightly increased' (+1.0 deg: E_eq fitted 3.2)",
         math.radians(-10.0),
         math.radians(20.0),
-        source="chosen: the paper's 2.5 m/s reel-in at W0 = 5 m/s has a static border position "
-        "(docs/model.md)",
+        source="calibrated: the paper's fit of eqn:CWTFmodel on this wing's traction data gives "
+        "C_L 0.81 and E_eq 3.67 (the first experiment's 0.8 and 3.7; docs/model.md)",
     )
     parasitic_drag: float = param(
-        0.06,
+        0.04,
         "-",
         "drag coefficient added to the table's C_D (bridle, tubes, surface)",
         0.0,
         1.0,
-        source="chosen: wing efficiency C_L/C_D about 4.3 at the operating angle of attack "
-        "(paper: 4-6) and E_eq about 3.5-3.7 with 100-150 m of line (paper's fits: 3.2-3.7)",
+        source="calibrated with base_pitch (docs/model.md): the table's C_D alone (0.013 at "
+        "0 deg) is a sailplane's, not a surf kite's",
     )
     aero_alpha: tuple[float, ...] = param(
         tuple(math.radians(a) for a in _AERO_ALPHA_DEG),
@@ -551,6 +552,84 @@ class TractionParams:
     delta_max: float = param(
         1.0, "m", "saturation of delta_ref in traction", 0.0, lo_open=True, source=_TUNED
     )
+    elevation_floor: float = param(
+        0.35,
+        "rad",
+        "the eights' target elevation is raised while the wing flies below this (in light wind "
+        "they sag below their targets)",
+        0.0,
+        1.0,
+        source=_TUNED,
+    )
+    floor_raise_gain: float = param(
+        1.0,
+        "1/s",
+        "growth of that raise per rad below the floor per second",
+        0.0,
+        source=_TUNED,
+    )
+    floor_lookahead: float = param(
+        1.0,
+        "s",
+        "the floor test uses the elevation this far ahead at the present descent rate",
+        0.0,
+        source=_TUNED,
+    )
+    floor_raise_decay: float = param(
+        0.002,
+        "rad/s",
+        "decay of the raise while the wing is above the floor",
+        0.0,
+        source=_TUNED,
+    )
+    max_floor_raise: float = param(
+        0.4, "rad", "largest raise (0: never raised)", 0.0, 1.2, source=_TUNED
+    )
+    power_limit_fraction: float = param(
+        0.9,
+        "-",
+        "share of the main drum's power limit (main_drum.power_max) above which the eights' "
+        "target elevation is raised",
+        0.0,
+        1.0,
+        lo_open=True,
+        source=_TUNED,
+    )
+    power_raise_rate: float = param(
+        0.2,
+        "rad/s",
+        "rate of that raise per unit of relative excess power (and of its decay below)",
+        0.0,
+        source=_TUNED,
+    )
+    max_power_raise: float = param(
+        0.5,
+        "rad",
+        "largest raise of the target elevation (0: never raised)",
+        0.0,
+        1.2,
+        source=_TUNED,
+    )
+    gain_reference_force: float = param(
+        600.0,
+        "N",
+        "below this aerodynamic load (measured line force + m_g g sin(theta)) the traction "
+        "gains rise as sqrt(reference / load): the steering gain K of eqn:GammaDotLawCoeffs1 "
+        "falls with the apparent wind (0: fixed gains)",
+        0.0,
+        source=_TUNED,
+    )
+    max_gain_scale: float = param(2.5, "-", "upper bound of that rise", 1.0, source=_TUNED)
+    gravity_compensation: str = choice(
+        "none",
+        ("load", "none"),
+        "in traction, transition and the recoveries, add the steering that cancels the turn "
+        "gravity gives the wing (term T of eqn:GammaDotLaw over its gain K), with the "
+        "aerodynamic load from the measured line force: -d_s m_g g cos(theta) sin(gamma) / "
+        "(F + m_g g sin(theta)); none: the bearing law alone",
+        source="chosen: in light wind the weight of wing and lines makes the eights sag "
+        "(docs/control.md)",
+    )
     target_azimuth: float = param(
         0.3,
         "rad",
@@ -561,7 +640,7 @@ class TractionParams:
         source="reference group's public simulator (0.3 rad)",
     )
     target_elevation: float = param(
-        0.45,
+        0.5,
         "rad",
         "target elevation at target_reference_length of line",
         0.0,
@@ -640,31 +719,30 @@ class TransitionParams:
         source=_TUNED,
     )
     done_azimuth: float = param(
-        1.45,
+        1.0,
         "rad",
-        "the retraction controller takes over once side * (phi - phi_W) exceeds this",
+        "the retraction controller takes over once the wing is static near theta_ref (below) "
+        "and side * (phi - phi_W) exceeds this (out of the power zone; low, so that an error of "
+        "the estimated wind direction does not keep a static wing from being handed over)",
         0.3,
         2.5,
         source=_TUNED,
     )
-    final_speed: float = param(
-        1.5,
-        "m/s",
-        "the transition's reel-in ramp ends at the larger of this and the retraction speed "
-        "(|reeling.retraction_speed|): with a slower set reel-in the static wing at theta_ref "
-        "lies deep in the wind window, where the elevation controller cannot hold it "
-        "(docs/control.md)",
+    done_dwell: float = param(
+        1.0,
+        "s",
+        "... for this long without a break (a slow moment of a turn is not a static wing); "
+        "also the time constant of the low-pass on the estimated tangential speed",
         0.0,
-        20.0,
         source=_TUNED,
     )
     operating_point: str = choice(
         "equilibrium",
         ("equilibrium", "none"),
-        "equilibrium: where the static wing at theta_ref sits at the retraction's design wind "
-        "and the ramp's final reel-in speed (equilibrium solver) is nearer the wind than the "
-        "border (slow reel-in, strong wind), the target, the end of the ramp and the hand-over "
-        "move there (done_margin short of it); none: the angles above as given",
+        "equilibrium: where the static wing at theta_ref sits for the estimated wind and the "
+        "scheduled reel-in speed (reel-in table, kite_gu.core.reel_limit) is nearer the wind "
+        "than the border (slow reel-in, strong wind), the target, the end of the ramp and the "
+        "hand-over move there (done_margin short of it); none: the angles above as given",
         source=_TUNED,
     )
     done_margin: float = param(
@@ -727,6 +805,16 @@ class RetractionParams:
         source="paper's 0.28 m/rad about doubled: with 0.28 the wing sags to 0.19 rad in "
         "retraction and crashes after it (docs/control.md)",
     )
+    velocity_angle_reference: str = choice(
+        "static",
+        ("static", "border"),
+        "the regularized velocity angle eqn:GA_Ref_Retract is taken about: border = pi/2, the "
+        "static wing's at the border (the paper); static = the static wing's orientation beta "
+        "(eqn:beta) at the wing's own azimuth from the wind, which equals pi/2 at the border; "
+        "gamma_min and gamma_max move with it",
+        source="chosen: upwind of the border (fast reel-in, a lull) a static wing has gamma_r "
+        "above pi/2 and the paper's reference steers it up to the zenith (docs/control.md)",
+    )
     k_theta: float = param(
         -2.5,
         "-",
@@ -767,37 +855,56 @@ class RetractionParams:
         "way the law applied to the wing is delta_ref = delta_eq - K x' with K > 0",
         source="docs/control.md (sign trap)",
     )
-    gain_source: str = choice(
-        "given",
-        ("given", "lq"),
-        "elevation gains: k_sf as given, or LQ with identity weights on eqn:UncertainLinSystem "
-        "at the design point",
+    elevation_gains: str = choice(
+        "scheduled",
+        ("scheduled", "fixed"),
+        "elevation controller gains: scheduled = K = scheduled_gains / C_hat with C_hat the "
+        "plant gain of Proposition 1 from the measured line force (eqn:C_gain with the "
+        "aerodynamic load measured), so the loop is the same at every wind and line length; "
+        "fixed = k_sf as given",
+        source="chosen: eqn:C_gain varies about 30-fold over 3-10 m/s and 50-150 m of line "
+        "(docs/control.md)",
+    )
+    scheduled_gains: tuple[float, ...] = param(
+        (0.3, 1.5),
+        "1/s^2, 1/s",
+        "normalized state feedback gains [kappa_1, kappa_2] = C [k1, k2] (elevation_gains "
+        "scheduled): the closed loop's theta_ddot = -kappa_1 dtheta - kappa_2 theta_dot + ...",
+        0.0,
+        lo_open=True,
+        source=_TUNED,
+    )
+    integral_gain: float = param(
+        0.0,
+        "1/s^3",
+        "normalized integral gain kappa_i on theta_ref - theta (delta_I' = -(kappa_i / C_hat) "
+        "(theta_ref - theta)); takes out the steady offset the feed-forward misses (0: none)",
+        0.0,
+        source=_TUNED,
+    )
+    integral_limit: float = param(
+        0.3,
+        "m",
+        "bound on the integral term (anti-windup; the integration also stops while delta_ref "
+        "saturates)",
+        0.0,
+        source=_TUNED,
     )
     feedforward: str = choice(
-        "equilibrium",
-        ("equilibrium", "none"),
-        "feed-forward delta_eq of the elevation controller: from the equilibrium solver at the "
-        "design wind and reel speed, scheduled over the line length, or none",
-        source="notes: the paper linearizes around an equilibrium point",
+        "load",
+        ("load", "none"),
+        "feed-forward delta_eq of the elevation controller: from the measured line force "
+        "(Proposition 1 at rest: delta_eq = -d_s m_g g cos(theta_ref) / (F + m_g g "
+        "sin(theta_ref))), or none",
+        source="paper: the law is linearized around an equilibrium point; docs/control.md",
     )
     velocity_angle_feedforward: str = choice(
-        "none",
-        ("equilibrium", "none"),
-        "the same feed-forward added to the velocity-angle law (none: the paper's law)",
-    )
-    design_wind_speed: float = param(
-        5.0, "m/s", "wind speed W0 of the design point", 0.0, lo_open=True, source="sec:results"
-    )
-    design_reel_speed: float = param(
-        -2.5,
-        "m/s",
-        "reel-out speed of the design point (< 0: reel-in)",
-        -20.0,
-        0.0,
-        source="sec:results",
-    )
-    design_length: float = param(
-        150.0, "m", "line length of the LQ design point", 1.0, source="sec:results"
+        "load",
+        ("load", "none"),
+        "the same feed-forward added to the velocity-angle law (none: the paper's law, whose "
+        "steady bias the paper names as the reason for its larger tracking error)",
+        source="chosen: mean tracking error 0.02-0.06 rad instead of 0.07-0.42 at 4-8 m/s "
+        "(docs/control.md)",
     )
     max_steering: float = param(
         1.0, "m", "saturation of delta_ref in retraction", 0.0, lo_open=True, source=_TUNED
@@ -858,6 +965,16 @@ class SupervisorParams:
         lo_open=True,
         source="main drum torque limit 480 N m / 0.16 m = 3 kN, with a margin",
     )
+    safe_elevation: float = param(
+        1.1,
+        "rad",
+        "in 'safe' with the line angles still good (a drum or load-cell dropout), the wing is "
+        "steered towards this elevation downwind, where the line force is low (0: neutral "
+        "steering, as without the angles)",
+        0.0,
+        1.4,
+        source=_TUNED,
+    )
     estimate_timeout: float = param(
         0.5,
         "s",
@@ -908,11 +1025,47 @@ class ReelingParams:
     retraction_speed: float = param(
         -2.5,
         "m/s",
-        "reel-out speed reference in retraction (< 0: reel-in)",
+        "requested reel-out speed in retraction (< 0: reel-in); flown as it is, or slower where "
+        "the wind estimate allows no static position at theta_ref (reel_in_schedule)",
         -20.0,
         0.0,
         hi_open=True,
         source="paper, sec:results (2.5 m/s)",
+    )
+    reel_in_schedule: str = choice(
+        "wind",
+        ("wind", "fixed"),
+        "wind: the retraction reel-in speed is the requested one, at most reel_in_margin times "
+        "the largest speed with a static position at theta_ref for the estimated wind at the "
+        "wing and the line length (equilibrium solver, kite_gu.core.reel_limit); fixed: the "
+        "requested speed",
+        source="docs/control.md (maximum reel-in speed, docs/model.md)",
+    )
+    reel_in_margin: float = param(
+        0.8,
+        "-",
+        "fraction of the maximum reel-in speed the schedule flies at most",
+        0.0,
+        1.0,
+        lo_open=True,
+        source=_TUNED,
+    )
+    max_static_azimuth: float = param(
+        1.9,
+        "rad",
+        "... and at most the speed whose static wing at theta_ref sits this far from the wind "
+        "(past pi/2 it is upwind of the GU; control.supervisor.overfly_azimuth slows the reel-in "
+        "beyond 2.2 rad)",
+        math.pi / 2,
+        math.pi,
+        source=_TUNED,
+    )
+    min_reel_in_speed: float = param(
+        0.5,
+        "m/s",
+        "the schedule never reels in slower than this (unless the requested speed is slower)",
+        0.0,
+        source=_TUNED,
     )
     transition_speed: float = param(
         0.0,
@@ -993,7 +1146,7 @@ class ControlParams:
 
 
 # Estimator settings (used by core/estimator.py).
-DIRECTION_SOURCES = ("anemometer", "traction")
+DIRECTION_SOURCES = ("auto", "anemometer", "traction")
 
 _FILTER_SRC = "chosen: rate error about 0.01-0.02 rad/s in simulated figure-eights (tests)"
 
@@ -1065,6 +1218,16 @@ class EstimatorParams:
         10.0,
         source="paper, ssec:Velocity_Angle_Based_Retraction (c about W0 / r)",
     )
+    c_scale: float = param(
+        1.0,
+        "-",
+        "factor on the automatic c = W_est / r (the paper: the behaviour is not sensitive to c; "
+        "the reproduction sweeps this 0.5-2)",
+        0.0,
+        10.0,
+        lo_open=True,
+        source="paper, ssec:Velocity_Angle_Based_Retraction",
+    )
     c_fallback: float = param(
         0.05,
         "1/s",
@@ -1118,9 +1281,31 @@ class EstimatorParams:
     )
     # --- wind -------------------------------------------------------------------------------
     direction_source: str = choice(
-        "anemometer",
+        "auto",
         DIRECTION_SOURCES,
-        "wind direction used for gamma_r and reported as phi_w",
+        "wind direction used for gamma_r and by the supervisor, reported as phi_w: auto = the "
+        "traction fit while it is valid (the direction where the wing flies, from the "
+        "figure-eights' line force), else the anemometer; anemometer or traction alone",
+        source="paper, ssec:Velocity_Angle_Based_Retraction: the direction at the wing from "
+        "ground sensors or from the traction phase's line force (ZFM_TCST14); the ground "
+        "anemometer can be 0.3 rad off the wing's wind (docs/control.md)",
+    )
+    wind_speed_source: str = choice(
+        "auto",
+        ("auto", "anemometer", "traction"),
+        "wind speed at the wing reported as wind_speed and used for c (eqn:Gamma_reg) and the "
+        "reel-in speed limit: auto = the traction fit while it is valid (it measures the wind "
+        "where the wing flies), else the anemometer extrapolated with shear_exponent",
+        source="chosen: the ground anemometer under-reads a sheared wind (paper, sec:results)",
+    )
+    force_time_constant: float = param(
+        0.5,
+        "s",
+        "time constant of the load-cell low-pass reported as line_force (the elevation "
+        "controller's feed-forward and gain schedule)",
+        0.0,
+        lo_open=True,
+        source="chosen: averages the 5 N noise and gusts, follows the retraction's slow changes",
     )
     anemometer_time_constant: float = param(
         10.0,
@@ -1312,8 +1497,12 @@ def _wing_rules(w: WingParams, path: str) -> None:
 def _retraction_rules(c: RetractionParams, path: str) -> None:
     if len(c.k_sf) != 2:
         raise ConfigError(f"{path}k_sf: expected two gains [k1, k2], got {c.k_sf}")
+    if len(c.scheduled_gains) != 2:
+        raise ConfigError(
+            f"{path}scheduled_gains: expected two gains [kappa_1, kappa_2], got {c.scheduled_gains}"
+        )
     sign = -1.0 if c.k_sf_convention == "printed" else 1.0
-    if c.gain_source == "given" and not all(sign * k > 0.0 for k in c.k_sf):
+    if not all(sign * k > 0.0 for k in c.k_sf):
         want = "negative" if sign < 0 else "positive"
         raise ConfigError(
             f"{path}k_sf: {list(c.k_sf)} has the wrong sign for k_sf_convention "

@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 
 from .control import DONE, RETRACTION, SAFE, TRACTION, TRANSITION
+from .ground_view import ground_view
 from .params import SystemParams
 from .records import builder
 
@@ -76,14 +77,13 @@ class Reeling:
     """Torque reeling of the power cycle; see the module docstring."""
 
     def __init__(self, params: SystemParams):
+        params = ground_view(params)  # no oracle: the simulated world stays hidden
         self.params = params
         self.rp = params.control.reeling
         self.r_d = params.main_drum.radius
         ccal = self.rp.traction_coefficient
         self.ccal = ccal if ccal > 0.0 else params.estimator.traction_coefficient()
         self.speed = SpeedControl(self.r_d, self.rp.speed_gain)
-        # end of the transition's reel-in ramp: the retraction speed, at least final_speed
-        self.final_speed = min(self.rp.retraction_speed, -params.control.transition.final_speed)
         self.reset()
 
     def reset(self) -> None:
@@ -93,17 +93,25 @@ class Reeling:
         self.last: ReelingOutput | None = None
 
     def update(
-        self, t: float, phase: str, speed: float, force: float, reel_in_scale: float = 1.0
+        self,
+        t: float,
+        phase: str,
+        speed: float,
+        force: float,
+        reel_in_scale: float = 1.0,
+        reel_in_speed: float = math.nan,
     ) -> ReelingOutput:
         """Torque command at time ``t`` [s] for the ``phase`` and the measured reel-out
-        ``speed`` [m/s] and line ``force`` [N]; ``reel_in_scale`` (0-1, from the supervisor,
-        :attr:`~kite_gu.core.control.ControlOutput.reel_in_scale`) scales the retraction speed
-        (overfly protection; the slow-down is released in proportion as the line force falls
-        below ``overfly_release_force``) and, in the transition, moves the speed reference from
-        ``transition_speed`` (0) to the retraction speed (1; at least
-        ``control.transition.final_speed``). Non-finite measurements hold the last
-        command (the drum is never handed a NaN)."""
+        ``speed`` [m/s] and line ``force`` [N]. ``reel_in_speed`` [m/s, > 0] is the retraction's
+        reel-in speed the supervisor scheduled from the wind
+        (:attr:`~kite_gu.core.control.ControlOutput.reel_in_speed`; NaN: the requested
+        ``retraction_speed``); ``reel_in_scale`` (0-1, from the supervisor) scales it in
+        retraction (overfly protection; the slow-down is released in proportion as the line
+        force falls below ``overfly_release_force``) and, in the transition, moves the speed
+        reference from ``transition_speed`` (0) to it (1). Non-finite measurements hold the
+        last command (the drum is never handed a NaN)."""
         rp = self.rp
+        v_in = rp.retraction_speed if not reel_in_speed > 0.0 else -reel_in_speed
         dt = 0.0 if self.t != self.t else max(0.0, t - self.t)
         self.t = t
         if not (math.isfinite(speed) and math.isfinite(force)):
@@ -129,10 +137,10 @@ class Reeling:
                 f_rel = rp.overfly_release_force
                 if scale < 1.0 and f_rel > 0.0:
                     scale += (1.0 - scale) * (1.0 - min(1.0, max(force, 0.0) / f_rel))
-                mode, target = "reel_in_speed", rp.retraction_speed * scale
+                mode, target = "reel_in_speed", v_in * scale
             elif phase == TRANSITION:
                 mode = "transition_speed"
-                target = rp.transition_speed + (self.final_speed - rp.transition_speed) * scale
+                target = rp.transition_speed + (v_in - rp.transition_speed) * scale
             else:  # safe, done: hold the line
                 mode, target = ("hold" if phase in (SAFE, DONE) else phase), 0.0
             step = rp.acceleration * dt

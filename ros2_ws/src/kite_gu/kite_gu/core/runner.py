@@ -18,6 +18,7 @@ from . import control as ctl
 from .errors import SimulationEnded
 from .estimator import Estimator
 from .faults import FaultInjector
+from .ground_view import ground_view
 from .metrics import CycleMetrics, cycle_metrics
 from .params import InitialState, SystemParams
 from .records import builder
@@ -61,6 +62,12 @@ SERIES = (
     ("tangential_speed", "m/s", "true wing speed across the line r hypot(th_dot, cos(th) ph_dot)"),
     ("c_l", "-", "true lift coefficient C_L"),
     ("e_eq", "-", "true equivalent efficiency E_eq = C_L / C_D,eq"),
+    ("reel_in_speed", "m/s", "retraction reel-in speed scheduled by the supervisor (> 0)"),
+    ("speed_ref", "m/s", "reeling speed reference (NaN in traction's torque law)"),
+    ("line_force_est", "N", "estimated (low-passed) line force"),
+    ("wind_speed_wing_est", "m/s", "estimated wind speed at the wing (wind_speed_source)"),
+    ("feedforward", "m", "steering feed-forward of the retraction law"),
+    ("integral", "m", "integral term of the elevation law"),
 )
 
 
@@ -109,14 +116,16 @@ def run(
     # injected faults (sim.faults, docs/faults.md), as sim_node applies them
     inj = FaultInjector(params.sim.faults, params.actuator.delta_max) if params.sim.faults else None
     t_now = 0.0
-    est = Estimator(params.estimator)
+    # no oracle: the ground unit's objects see the parameters without the simulated world
+    gv = ground_view(params)
+    est = Estimator(gv.estimator)
     if initial is not None:
         sim.reset(initial)
-    sup = ctl.Supervisor(params, design)
+    sup = ctl.Supervisor(gv, design)
     if phase not in ctl.PHASES:
         raise ValueError(f"phase must be one of {ctl.PHASES}, got {phase!r}")
     sup.reset(phase)
-    reel = Reeling(params)
+    reel = Reeling(gv)
     r_d = params.main_drum.radius
     theta_ref = params.control.theta_ref
 
@@ -152,7 +161,7 @@ def run(
             force = meas.load_cell.force
         e = est_update(t, meas, sup.phase == traction)
         out = sup_update(t, e)
-        ro = reel_update(t, out.phase, speed, force, out.reel_in_scale)
+        ro = reel_update(t, out.phase, speed, force, out.reel_in_scale, out.reel_in_speed)
         cmd = _make_commands(out.delta_ref, ro.torque)
         w = tr.wind_at_kite
         th, ph = tr.theta, tr.phi
@@ -189,6 +198,12 @@ def run(
                 tr.r * hypot(tr.theta_dot, ct * tr.phi_dot),
                 tr.c_l,
                 tr.c_l / tr.c_d_eq if tr.c_d_eq > 0.0 else math.nan,
+                out.reel_in_speed,
+                ro.speed_ref if ro.mode != "optimal" else math.nan,
+                e.line_force,
+                e.wind_speed,
+                out.feedforward,
+                out.side * out.integral,
             )
         )
         if stop_when_done and code == done_code:
@@ -208,6 +223,8 @@ def run(
         series["power"],
         series["theta_ref"],
         series["phi_w"],
+        reel_in_speed=series["reel_in_speed"],
+        reel_speed=series["reel_speed"],
     )
     t_end = float(series["t"][-1]) if k else 0.0
     return RunResult(params, series, cycles, ended, t_end, sup.design)

@@ -58,7 +58,7 @@ _N_STATE = len(itf.CONTROLLER_NAMES)
 _INFS = (math.inf, -math.inf)
 
 
-def state_values(out: ctl.ControlOutput, k: tuple[float, float]) -> tuple[float, ...]:
+def state_values(out: ctl.ControlOutput) -> tuple[float, ...]:
     """``/controller/state`` positions (``interface.CONTROLLER_NAMES``) of a control step."""
     return (
         out.delta_ref,
@@ -70,16 +70,18 @@ def state_values(out: ctl.ControlOutput, k: tuple[float, float]) -> tuple[float,
         out.side,
         float(out.cycle),
         out.feedforward,
-        k[0],
-        k[1],
+        out.k1,
+        out.k2,
         float(ctl.PHASES.index(out.phase)),
         out.reel_in_scale,
+        out.reel_in_speed,
+        out.integral,
     )
 
 
-def state_message(out: ctl.ControlOutput, t: float, k: tuple[float, float]) -> JointState:
+def state_message(out: ctl.ControlOutput, t: float) -> JointState:
     """``/controller/state`` at ``t`` [s] as a message (the mode in ``header.frame_id``)."""
-    msg = itf.joint_state(t, itf.CONTROLLER_NAMES, state_values(out, k))
+    msg = itf.joint_state(t, itf.CONTROLLER_NAMES, state_values(out))
     msg.header.frame_id = out.mode
     return msg
 
@@ -100,7 +102,9 @@ class ControllerNode(KiteNode):
         self.pub_state = self.create_publisher(JointState, itf.CONTROLLER_STATE, itf.STREAM_QOS)
         self.pub_phase = self.create_publisher(String, itf.PHASE, itf.LATCHED_QOS)
         self.pub_scale = self.create_publisher(Float64, itf.REEL_IN_SCALE, itf.LATCHED_QOS)
+        self.pub_speed = self.create_publisher(Float64, itf.REEL_IN_SPEED, itf.LATCHED_QOS)
         self._scale = math.nan
+        self._speed = math.nan
         # header.frame_id: this process as the command's source (sim_node arbitrates)
         self._cmd_wire = fastmsg.joint_wire(
             itf.STEERING_NAMES, fastmsg.source_id(self.get_name()), position=1
@@ -198,6 +202,14 @@ class ControllerNode(KiteNode):
         self._scale = scale
         self.pub_scale.publish(Float64(data=float(scale)))
 
+    def _publish_speed(self, speed: float) -> None:
+        """The scheduled reel-in speed, whenever it changes by 1 mm/s or more (the reeling
+        node applies it)."""
+        if not speed == speed or (self._speed == self._speed and abs(speed - self._speed) < 1e-3):
+            return
+        self._speed = speed
+        self.pub_speed.publish(Float64(data=float(speed)))
+
     def _on_estimate(self, data: bytes) -> None:
         self.fed(itf.ESTIMATE)
         self._pending = fastmsg.read_stamp(data)  # answered neutral if the step fails
@@ -252,13 +264,13 @@ class ControllerNode(KiteNode):
         # sample, which the ground unit publishes only once this command has arrived
         self._publish_phase(out.phase)
         self._publish_scale(out.reel_in_scale)
+        self._publish_speed(out.reel_in_speed)
         self._send(sec, nsec, out.delta_ref)
-        k = self.sup.design.k
         w = self._state_wires.get(out.mode)
         if w is None:
-            self.pub_state.publish(state_message(out, est.t, k))
+            self.pub_state.publish(state_message(out, est.t))
         else:
-            self.pub_state.publish(w.encode(*fastmsg.split_stamp(est.t), state_values(out, k)))
+            self.pub_state.publish(w.encode(*fastmsg.split_stamp(est.t), state_values(out)))
         self.count("commands")
         if out.phase == ctl.SAFE:
             self.diag_level, self.diag_message = 1, "safe: estimate invalid"
@@ -279,8 +291,10 @@ class ControllerNode(KiteNode):
             "mode": o.mode,
             "cycle": o.cycle,
             "delta_ref": o.delta_ref,
-            "k1": self.sup.design.k[0],
-            "k2": self.sup.design.k[1],
+            "k1": o.k1,
+            "k2": o.k2,
+            "reel_in_speed": o.reel_in_speed,
+            "reel_in_speed_requested": -self.params.control.reeling.retraction_speed,
         }
 
 

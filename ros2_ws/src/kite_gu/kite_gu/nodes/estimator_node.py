@@ -68,6 +68,8 @@ def estimate_arrays(e: Estimate) -> tuple[tuple[float, ...], tuple[float, ...], 
         e.phi_w_traction,
         e.wind_speed_anemometer,
         e.wind_speed_traction,
+        e.wind_speed,
+        e.line_force,
         *(1.0 if f else 0.0 for f in flags),
     )
     return position, (e.phi_dot, e.theta_dot, e.r_dot), (e.phi_ddot, e.theta_ddot, e.r_ddot)
@@ -106,13 +108,15 @@ def estimate_from_arrays(
         p[8],
         p[9],
         p[10],
-        p[12] > 0.5,
-        p[13] > 0.5,
+        p[11],
+        p[12],
         p[14] > 0.5,
         p[15] > 0.5,
         p[16] > 0.5,
+        p[17] > 0.5,
+        p[18] > 0.5,
         tuple(x for x in frame_id.split(",") if x) if frame_id else (),
-        p[11] > 0.5,
+        p[13] > 0.5,
     )
 
 
@@ -131,8 +135,8 @@ ESTIMATE_READER = fastmsg.JointReader(itf.ESTIMATE_NAMES, (_N, _N, _N))
 
 
 def estimated_wind(e: Estimate) -> tuple[float, float, float]:
-    """Horizontal wind velocity at the wing [m/s] in G of the selected direction source."""
-    speed = e.wind_speed_traction if e.phi_w == e.phi_w_traction else e.wind_speed_anemometer
+    """Horizontal wind velocity at the wing [m/s] in G: the selected direction and speed."""
+    speed = e.wind_speed
     return speed * math.cos(e.phi_w), speed * math.sin(e.phi_w), 0.0
 
 

@@ -3,8 +3,10 @@
 Answers every ``/gu/drums`` message with ``/gu/main_drum_cmd`` of the same stamp: the torque
 for the last phase received on ``/controller/phase`` (``traction`` until the first one arrives),
 the main drum's reel-out speed (``velocity[0]``) and the load-cell force (``effort[0]``); in
-retraction the reel-in speed is scaled by the last ``/controller/reel_in_scale`` (the
-supervisor's overfly protection, published on change). The
+retraction the reel-in speed is the last ``/controller/reel_in_speed`` (the supervisor's
+choice from the wind estimate; the requested ``control.reeling.retraction_speed`` until one
+arrives), scaled by the last ``/controller/reel_in_scale`` (the overfly protection and the
+transition's ramp), both published on change. The
 command is bounded and slew-rate limited by the core; a malformed message is refused and
 answered with the last command (the drum is never handed a NaN). ``/reeling/state`` carries the
 torque, the speed reference and the unbounded torque (the mode in ``header.frame_id``).
@@ -36,7 +38,6 @@ from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
 
 _DRUMS = fastmsg.JointReader(itf.DRUM_NAMES, (3, 3, 3))
-_SCALE = itf.CONTROLLER_NAMES.index("reel_in_scale")
 
 
 def state_values(out: ReelingOutput) -> tuple[float, float, float]:
@@ -73,6 +74,10 @@ class ReelingNode(KiteNode):
         self.create_subscription(
             Float64, itf.REEL_IN_SCALE, self.guarded(self._on_scale), itf.LATCHED_QOS
         )
+        self.reel_in_speed = math.nan  # until the supervisor says: the requested speed
+        self.create_subscription(
+            Float64, itf.REEL_IN_SPEED, self.guarded(self._on_speed), itf.LATCHED_QOS
+        )
         self.last: ReelingOutput | None = None
         # no drums for input_timeout_wall: WARN; the ground unit keeps the last (bounded) torque
         self.watch_input(itf.DRUMS, self.params.control.supervisor.input_timeout_wall)
@@ -106,6 +111,14 @@ class ReelingNode(KiteNode):
             self.diag_message = f"rejected reel_in_scale {v!r} (expected 0..1)"
             return
         self.reel_in_scale = v
+
+    def _on_speed(self, msg: Float64) -> None:
+        v = msg.data
+        if not (0.0 < v < 20.0):
+            self.count("rejected reel_in_speed")
+            self.diag_message = f"rejected reel_in_speed {v!r} (expected 0 < v < 20 m/s)"
+            return
+        self.reel_in_speed = v
 
     def _on_drums(self, data: bytes) -> None:
         self.fed(itf.DRUMS)
@@ -151,7 +164,7 @@ class ReelingNode(KiteNode):
         self._last_ns = ns
         if not (math.isfinite(speed) and math.isfinite(force)):
             self.count("drums with non-finite speed or force")
-        out = self.reel.update(t, self.phase, speed, force, self.reel_in_scale)
+        out = self.reel.update(t, self.phase, speed, force, self.reel_in_scale, self.reel_in_speed)
         self.last = out
         self._send(sec, nsec, out.torque)
         w = self._state_wires.get(out.mode)
@@ -175,7 +188,13 @@ class ReelingNode(KiteNode):
         o = self.last
         if o is None:
             return {"phase": self.phase}
-        return {"phase": self.phase, "mode": o.mode, "torque": o.torque, "speed_ref": o.speed_ref}
+        return {
+            "phase": self.phase,
+            "mode": o.mode,
+            "torque": o.torque,
+            "speed_ref": o.speed_ref,
+            "reel_in_speed": self.reel_in_speed,
+        }
 
 
 def main(args: list[str] | None = None) -> int:

@@ -30,6 +30,7 @@ MAIN_DRUM_CMD = "/gu/main_drum_cmd"
 PHASE = "/controller/phase"
 CONTROLLER_STATE = "/controller/state"
 REEL_IN_SCALE = "/controller/reel_in_scale"
+REEL_IN_SPEED = "/controller/reel_in_speed"
 ESTIMATE = "/estimator/estimate"
 ESTIMATED_WIND = "/estimator/wind"
 REELING_STATE = "/reeling/state"
@@ -55,6 +56,8 @@ ESTIMATE_NAMES = (
     "wind_direction_traction",
     "wind_speed_anemometer",  # position [m/s] at the wing height
     "wind_speed_traction",
+    "wind_speed",  # position [m/s]: the wing wind the ground unit goes by (wind_speed_source)
+    "line_force",  # position [N]: low-passed load cell
     "valid",  # position 1.0 / 0.0
     "traction_valid",
     "angles_ok",
@@ -73,10 +76,12 @@ CONTROLLER_NAMES = (
     "side",  # +1 left, -1 right
     "cycle",  # completed cycles
     "feedforward",  # delta_eq [m]
-    "k1",  # elevation gains in use [m/rad]
+    "k1",  # elevation gains in use [m/rad] (NaN outside the elevation law)
     "k2",  # [m s/rad]
     "phase_code",  # index into control.PHASES
     "reel_in_scale",  # 0-1, for the reeling: overfly protection, transition ramp
+    "reel_in_speed",  # [m/s] > 0: the retraction reel-in speed scheduled from the wind
+    "integral",  # [m]: integral term of the elevation law
 )
 
 REELING_NAMES = ("torque_cmd", "speed_ref", "torque_unlimited")
