@@ -27,6 +27,10 @@ FIGURE_CAPTIONS = {
     "versus the wind speed",
     "loyd_force_model.png": "fig:Exp_PwrCycle_wCWTF: line force against the traction force "
     "model eqn:CWTFmodel",
+    "experiment1_force_model.png": "fig:Exp_PwrCycle_GAreg as a scenario (experiment1.yaml): "
+    "line force against eqn:CWTFmodel",
+    "experiment2_force_model.png": "fig:Exp_PwrCycle_ElCtrl as a scenario (experiment2.yaml): "
+    "line force against eqn:CWTFmodel",
 }
 
 
