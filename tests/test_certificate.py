@@ -1,20 +1,28 @@
 """Robust-stability certificate of the retraction loops as flown (kite_gu.core.certificate,
 the scheduled elevation loop and the measured bounds of kite_gu.core.robust, eqn:QuadStabCrit).
 
-What the certificate says for the defaults (measured on the default grid of OperatingBox: wind
-at the wing 3-16 m/s, 50/100/150 m, reel-in 0 up to min(3.5 m/s, 0.8 x the largest speed with
-a static position), 6 speeds per point) is asserted here as it is, including where it fails:
+What the certificate says for the defaults is asserted here as it is, including where it fails.
+Wind at the wing 3-16 m/s, 50/100/150 m of line, two ranges of reel-in speed per point:
 
-* rho = C / C_hat is 0.181-1.130. Within 0.2 rad of the border it is 0.986-1.130 (the
-  measured-force C_hat is Proposition 1's C there); it collapses only at the slowest reel-in
-  speeds with a static position in light wind, where the static wing sits deep in the window
-  (down to 0.15 rad from the wind) and C ~ sin(phi - phi_W) vanishes while C_hat does not.
-* The scheduled gains kappa = [0.3, 1.5] are NOT certified over that box: with rho_min the
-  vertices at r = 50 m cannot hold gravity (rho kappa_1 < g sin(theta_ref) / r); they are
-  certified for rho down to about 0.55 (the rest of the box kept), which leaves out 9 of the
-  200 measured points, all at 3-5 m/s and reel-in speeds below 0.6 m/s.
-* The velocity-angle loop with the flown K_c = 0.6 is certified over the box; the paper's 0.28
-  is not (every vertex is Hurwitz, but no common P), it is over winds of 5-16 m/s.
+* ``speeds = "schedule"`` (the default box): the speeds the supervisor's reel-in schedule flies
+  for requested speeds of 1.5-3.5 m/s (robust.scheduled_reel_in_speed, the rule of
+  Supervisor._schedule_reel_in), 0.80-3.50 m/s, 146 static positions. rho = C / C_hat is
+  0.957-1.130 (every static wing within 0.35 rad of the border); kappa = [0.3, 1.5] is certified
+  (margin 0.094, decay rate 0.093 1/s) and so is K_c = 0.6 (margin 0.100); the paper's 0.28 is
+  not (every vertex Hurwitz, but no common P), it is over winds of 5-16 m/s.
+* ``speeds = "box"`` (the first certificate's box): from 0 up to min(3.5 m/s, 0.8 x the largest
+  speed with a static position), 6 speeds per point. rho is 0.181-1.130. Within 0.2 rad of the
+  border it is 0.986-1.130 (the measured-force C_hat is Proposition 1's C there); it collapses
+  only at the slowest reel-in speeds with a static position in light wind, where the static
+  wing sits deep in the window (down to 0.15 rad from the wind) and C ~ sin(phi - phi_W)
+  vanishes while C_hat does not. kappa = [0.3, 1.5] is NOT certified over that box: with
+  rho_min the vertices at r = 50 m cannot hold gravity (rho kappa_1 < g sin(theta_ref) / r);
+  they are certified for rho down to about 0.55 (the rest of the box kept), which leaves out 9
+  of the 200 measured points, all at 3-5 m/s and reel-in speeds below 0.6 m/s. K_c = 0.6 is
+  certified over it.
+* Outside eqn:QuadStabCrit: the two-axis linearization of the nonlinear model with the flown
+  elevation law is unstable at 9 of the 146 scheduled-speed points (the heading, which that law
+  does not steer).
 """
 
 from __future__ import annotations
@@ -252,9 +260,17 @@ def params() -> SystemParams:
     return SystemParams()
 
 
+OLD_BOX = rb.OperatingBox(speeds="box")
+
+
 @pytest.fixture(scope="module")
 def meas(params: SystemParams) -> rb.BoxMeasurement:
     return rb.measure_box(params)
+
+
+@pytest.fixture(scope="module")
+def meas_box(params: SystemParams) -> rb.BoxMeasurement:
+    return rb.measure_box(params, OLD_BOX)
 
 
 @pytest.fixture(scope="module")
@@ -262,8 +278,113 @@ def cert(params: SystemParams) -> dict:
     return ce.certify(params)
 
 
+@pytest.fixture(scope="module")
+def cert_box(params: SystemParams) -> dict:
+    return ce.certify(params, OLD_BOX)
+
+
+# ------------------------------------------------------------------ the speeds the schedule flies
+
+
+@pytest.mark.parametrize("schedule", ["wind", "fixed"])
+def test_scheduled_reel_in_speed_is_the_supervisors(schedule: str) -> None:
+    """robust.scheduled_reel_in_speed is Supervisor._schedule_reel_in (same table, same rule)
+    over winds, lengths and requested speeds, light wind (0.8 vmax) to strong (requested)."""
+    from types import SimpleNamespace
+
+    from kite_gu.core import control as ctl
+    from kite_gu.core.reel_limit import reel_in_table
+
+    base = replace_path(SystemParams(), "control.reeling.reel_in_schedule", schedule)
+    table = reel_in_table(base)
+    for req in (0.3, 1.5, 2.5, 3.5):
+        p = replace_path(base, "control.reeling.retraction_speed", -req)
+        sup = ctl.Supervisor(p, table=table)
+        for w in (2.5, 3.0, 4.2, 5.0, 6.0, 8.0, 12.0, 16.0):
+            for r in (50.0, 80.0, 150.0):
+                est = SimpleNamespace(wind_speed=w, r=r)
+                got = rb.scheduled_reel_in_speed(p, table, w, r, req)
+                assert got == pytest.approx(sup._schedule_reel_in(est), abs=1e-12)
+    if schedule == "wind":
+        rp = base.control.reeling
+        vmax = table.max_reel_in(3.0, 150.0)
+        assert rb.scheduled_reel_in_speed(base, table, 3.0, 150.0, 3.5) == pytest.approx(
+            rp.reel_in_margin * vmax
+        )  # light wind: 0.8 vmax whatever is requested
+        assert rb.scheduled_reel_in_speed(base, table, 16.0, 150.0, 2.5) == 2.5
+
+
+def test_box_speeds_by_range() -> None:
+    from kite_gu.core.reel_limit import reel_in_table
+
+    p = SystemParams()
+    table = reel_in_table(p)
+    box = rb.OperatingBox()
+    lo, hi, v = rb.box_speeds(p, box, table, 3.0, 150.0)
+    assert lo == hi and v == (lo,)  # one speed: the schedule flies 0.8 vmax for all requests
+    lo, hi, v = rb.box_speeds(p, box, table, 16.0, 100.0)
+    assert (lo, hi) == (1.5, 3.5) and len(v) == box.n_speeds and v[0] == 1.5 and v[-1] == 3.5
+    lo, hi, v = rb.box_speeds(p, OLD_BOX, table, 3.0, 150.0)
+    assert lo == 0.0 and hi == pytest.approx(0.8 * table.max_reel_in(3.0, 150.0))
+    assert len(v) == OLD_BOX.n_speeds
+    pf = replace_path(p, "control.reeling.reel_in_schedule", "fixed")
+    assert rb.box_speeds(pf, box, None, 3.0, 150.0)[:2] == (1.5, 3.5)
+    with pytest.raises(ValueError, match="requested reel-in speed"):
+        rb.measure_box(p, rb.OperatingBox(requested_speed_min=3.0, reel_in_speed_max=2.0))
+
+
 @pytest.mark.slow
-def test_measured_rho_range(meas: rb.BoxMeasurement) -> None:
+def test_schedule_box_measured(params: SystemParams, meas: rb.BoxMeasurement) -> None:
+    """Every (W, r) of the grid flies the speeds the schedule gives for 1.5 and 3.5 m/s; the
+    static wings are all near the border, and rho stays near 1."""
+    from kite_gu.core.reel_limit import reel_in_table
+
+    table = reel_in_table(params)
+    assert meas.box.speeds == "schedule" and not meas.missing
+    ranges = {(w, r): (lo, hi) for w, r, lo, hi in meas.speed_ranges}
+    assert len(ranges) == 12 * 3
+    for (w, r), (lo, hi) in ranges.items():
+        assert lo == pytest.approx(rb.scheduled_reel_in_speed(params, table, w, r, 1.5))
+        assert hi == pytest.approx(rb.scheduled_reel_in_speed(params, table, w, r, 3.5))
+    for pt in meas.points:
+        lo, hi = ranges[(pt.wind_speed, pt.r)]
+        assert lo - 1e-9 <= pt.reel_in_speed <= hi + 1e-9
+    assert len(meas.points) == 146
+    assert meas.reel_in_speeds == pytest.approx((0.8, 3.5))
+    lo, hi = meas.range("rho")
+    assert 0.95 < lo < 0.97 and 1.12 < hi < 1.14  # measured 0.957, 1.130
+    assert all(abs(p.phi_rel - 0.5 * math.pi) < 0.35 for p in meas.points)
+    b = meas.velocity_angle_bounds()
+    assert b.r_dot == pytest.approx((-3.5, -0.8))
+    assert 2.9 < b.tangent_wind[0] < 3.1  # measured 2.99 m/s (old box: 2.54)
+
+
+@pytest.mark.slow
+def test_defaults_certified_over_the_flown_speeds(cert: dict) -> None:
+    """Both flown loops are certified over the speeds the schedule flies, W = 3-16 m/s."""
+    assert cert["certified"]
+    e, va = cert["elevation"], cert["velocity_angle"]
+    assert e["gains"]["kappa"] == [0.3, 1.5] and va["gains"]["k_c"] == 0.6
+    assert e["feasible"] and e["all_hurwitz"] and 0.08 < e["margin"] < 0.11  # 0.094
+    assert 0.08 < e["decay_rate"] < 0.11  # 0.093 1/s
+    assert va["feasible"] and 0.09 < va["margin"] < 0.11  # 0.100
+    assert e["bounds"]["r_dot"] == pytest.approx([-3.5, -0.8])
+    assert e["bounds"]["rho"][0] > e["rho_floor"] and not e["points_below_rho_floor"]
+    # the elevation loop is limited at the shortest line with rho_min
+    rho_min = cert["measurement"]["rho"]["min"]
+    limiting = [e["vertices"][i] for i in e["limiting"]]
+    assert any(v["r"] == 50.0 and v["rho"] == rho_min for v in limiting)
+    a_min = cert["measurement"]["tangent_wind_over_r"][0]
+    assert all(va["vertices"][i]["wa_p_over_r"] == a_min for i in va["limiting"])
+    json.dumps(cert)  # JSON-ready
+
+
+# ------------------------------------------------------------------ the first certificate's box
+
+
+@pytest.mark.slow
+def test_measured_rho_range(meas_box: rb.BoxMeasurement) -> None:
+    meas = meas_box
     lo, hi = meas.range("rho")
     assert lo < 1.0 < hi
     assert 0.15 < lo < 0.25 and 1.05 < hi < 1.2  # measured 0.181, 1.130 (module docstring)
@@ -281,7 +402,8 @@ def test_measured_rho_range(meas: rb.BoxMeasurement) -> None:
 
 
 @pytest.mark.slow
-def test_measured_velocity_angle_bounds(meas: rb.BoxMeasurement) -> None:
+def test_measured_velocity_angle_bounds(meas_box: rb.BoxMeasurement) -> None:
+    meas = meas_box
     b = meas.velocity_angle_bounds()
     assert b.r == (50.0, 150.0) and b.r_dot == (-3.5, 0.0)
     # |W_a^p| is the tangential wind: at most the wind speed, at least its part off the line
@@ -293,9 +415,11 @@ def test_measured_velocity_angle_bounds(meas: rb.BoxMeasurement) -> None:
 
 
 @pytest.mark.slow
-def test_defaults_elevation_not_certified_over_the_box(cert: dict) -> None:
-    """The finding: the flown kappa = [0.3, 1.5] fails over the box because of the rho
-    collapse in light wind; the r = 50 m vertices with rho_min are not Hurwitz."""
+def test_defaults_elevation_not_certified_over_the_box(cert_box: dict) -> None:
+    """The first certificate's finding: the flown kappa = [0.3, 1.5] fails over the old box
+    because of the rho collapse in light wind; the r = 50 m vertices with rho_min are not
+    Hurwitz."""
+    cert = cert_box
     e = cert["elevation"]
     assert e["schedule"] == "scheduled" and e["gains"]["kappa"] == [0.3, 1.5]
     assert e["n_vertices"] == 8 and e["n_states"] == 4 and not e["integrator"]
@@ -314,7 +438,8 @@ def test_defaults_elevation_not_certified_over_the_box(cert: dict) -> None:
 
 
 @pytest.mark.slow
-def test_defaults_velocity_angle_certified(cert: dict) -> None:
+def test_defaults_velocity_angle_certified(cert_box: dict) -> None:
+    cert = cert_box
     va = cert["velocity_angle"]
     assert va["gains"] == {"k_c": 0.6, "k_theta": -2.5}
     assert va["feasible"] and va["all_hurwitz"] and va["margin"] > 1e-3
@@ -332,73 +457,89 @@ def test_defaults_velocity_angle_certified(cert: dict) -> None:
 
 @pytest.mark.slow
 def test_velocity_angle_paper_gain(params: SystemParams) -> None:
-    """The paper's K_c = 0.28: Hurwitz at every vertex but no common P over 3-16 m/s; certified
-    over 5-16 m/s."""
-    rows = ce.scan_velocity_angle_gain(params, [0.28, 0.6])
-    assert [r["feasible"] for r in rows] == [False, True]
-    assert rows[0]["max_spectral_abscissa"] < 0.0
-    box5 = rb.OperatingBox(wind_speeds=(5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 14.0, 16.0))
-    rows5 = ce.scan_velocity_angle_gain(params, [0.28, 0.6], box5)
-    assert [r["feasible"] for r in rows5] == [True, True]
+    """The paper's K_c = 0.28: Hurwitz at every vertex but no common P over 3-16 m/s (either
+    speed range); certified over 5-16 m/s."""
+    for box in (None, OLD_BOX):
+        rows = ce.scan_velocity_angle_gain(params, [0.28, 0.6], box)
+        assert [r["feasible"] for r in rows] == [False, True]
+        assert rows[0]["max_spectral_abscissa"] < 0.0
+    winds5 = (5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 14.0, 16.0)
+    for box in (
+        rb.OperatingBox(wind_speeds=winds5),
+        rb.OperatingBox(wind_speeds=winds5, speeds="box"),
+    ):
+        rows5 = ce.scan_velocity_angle_gain(params, [0.28, 0.6], box)
+        assert [r["feasible"] for r in rows5] == [True, True]
 
 
 @pytest.mark.slow
 def test_certificate_reads_the_flown_gains(params: SystemParams) -> None:
     """Gains come from params.control.retraction: larger scheduled gains (found by the scan)
-    are certified over the same box, with the integrator too (5 states)."""
+    are certified over the old box, with the integrator too (5 states)."""
     p = replace_path(params, "control.retraction.scheduled_gains", [2.0, 6.0])
-    c = ce.certify(p)
+    c = ce.certify(p, OLD_BOX)
     assert c["elevation"]["gains"]["kappa"] == [2.0, 6.0] and c["elevation"]["feasible"]
     assert c["certified"]
     mats = rb.scheduled_elevation_vertices(
-        2.0, 6.0, rb.measure_box(p).scheduled_bounds(), p.actuator
+        2.0, 6.0, rb.measure_box(p, OLD_BOX).scheduled_bounds(), p.actuator
     ).matrices
     assert max(c["elevation"]["spectral_abscissa"]) == pytest.approx(
         max(rb.spectral_abscissa(a) for a in mats)
     )
     pi = replace_path(p, "control.retraction.integral_gain", 0.05)
-    ci = ce.certify(pi)
+    ci = ce.certify(pi, OLD_BOX)
     assert ci["elevation"]["n_states"] == 5 and ci["elevation"]["integrator"]
     assert ci["elevation"]["feasible"]
     # the ground unit's view is enough (no oracle): the same measurement
     assert rb.measure_box(ground_view(params)) is rb.measure_box(params)
     pk = replace_path(params, "control.retraction.gain", 0.28)
     assert ce.certify(pk)["velocity_angle"]["gains"]["k_c"] == 0.28
-    # the fixed gains: the paper's loop with C = c_r / r, 16 vertices with the integral
+    # the fixed gains: the paper's loop with C = c_r / r, 16 vertices with the integral; not
+    # certified over either speed range
     pf = replace_path(params, "control.retraction.elevation_gains", "fixed")
     pf = replace_path(pf, "control.retraction.integral_gain", 0.05)
-    cf = ce.certify(pf)["elevation"]
-    assert cf["schedule"] == "fixed" and cf["n_vertices"] == 16 and cf["n_states"] == 5
-    assert cf["gains"]["k"] == [1.4, 4.6] and not cf["feasible"]
+    for box in (None, OLD_BOX):
+        cf = ce.certify(pf, box)["elevation"]
+        assert cf["schedule"] == "fixed" and cf["n_vertices"] == 16 and cf["n_states"] == 5
+        assert cf["gains"]["k"] == [1.4, 4.6] and not cf["feasible"]
 
 
 @pytest.mark.slow
-def test_two_axis_check_of_the_defaults(cert: dict) -> None:
+def test_two_axis_check_of_the_defaults(cert: dict, cert_box: dict) -> None:
     """Beyond eqn:QuadStabCrit: the nonlinear model's two-axis linearization closed with the
-    flown law is unstable at some static positions in winds up to 5 m/s (the heading, which
-    this law does not steer), stable at every one from 6 m/s with the feed-forward held."""
+    flown law is unstable at some static positions (the heading, which this law does not
+    steer): over the flown speeds at 9 of 146 points, at 3-4.5 m/s and at 6 m/s (r = 150 m);
+    over the old box at 40 of 200, all in winds up to 5 m/s."""
     nl = cert["elevation"]["nonlinear_check"]
-    assert nl["n_unstable"] > 0 and nl["n_points"] == cert["measurement"]["n_points"]
-    assert all(u["wind_speed"] <= 5.0 for u in nl["unstable_at"])
+    assert nl["n_points"] == cert["measurement"]["n_points"] == 146
+    assert nl["n_unstable"] == 9
+    assert {u["wind_speed"] for u in nl["unstable_at"]} == {3.0, 3.5, 4.0, 4.5, 6.0}
     assert "nonlinear_check_feedforward" in cert["elevation"]
+    nl = cert_box["elevation"]["nonlinear_check"]
+    assert nl["n_unstable"] > 0 and nl["n_points"] == cert_box["measurement"]["n_points"]
+    assert all(u["wind_speed"] <= 5.0 for u in nl["unstable_at"])
 
 
 @pytest.mark.slow
 def test_cli(tmp_path, capsys) -> None:
     from kite_gu.apps import certify as app
 
-    assert app.main([]) == 1  # the defaults' elevation loop is not certified over the box
+    assert app.main([]) == 0  # both loops certified over the speeds the schedule flies
     out = capsys.readouterr().out
     for text in ("rho = C / C_hat", "kappa = [0.3, 1.5]", "K_c = 0.6", "certified (feasible)"):
         assert text in out
+    assert "speeds = schedule" in out
+    assert app.main(["--speeds", "box"]) == 1  # the old box: the elevation loop is not
+    assert "speeds = box" in capsys.readouterr().out
     good = tmp_path / "good.yaml"
     good.write_text("control:\n  retraction:\n    scheduled_gains: [2.0, 6.0]\n")
     js = tmp_path / "cert.json"
-    assert app.main(["--params", str(good), "--json", str(js)]) == 0
+    assert app.main(["--params", str(good), "--speeds", "box", "--json", str(js)]) == 0
     assert json.loads(js.read_text())["certified"] is True
     bad = tmp_path / "bad.yaml"
     bad.write_text("control:\n  retraction:\n    gain: -1.0\n")
     assert app.main(["--params", str(bad)]) == 2
     assert app.main(["--params", str(tmp_path / "missing.yaml")]) == 2
     assert app.main(["--box", "reel_in_speed_max=-1"]) == 2
+    assert app.main(["--box", "requested_speed_min=4"]) == 2
     capsys.readouterr()

@@ -1,13 +1,18 @@
 """Robust-stability certificate (eqn:QuadStabCrit) of the retraction loops a parameter file flies.
 
-    python -m kite_gu.apps.certify [--params FILE] [--box KEY=VALUE ...] [--scan] [--json FILE]
+    python -m kite_gu.apps.certify [--params FILE] [--speeds {schedule,box}]
+        [--box KEY=VALUE ...] [--scan] [--json FILE]
 
 Builds :func:`kite_gu.core.certificate.certify` for the gains in ``control.retraction`` of
 ``FILE`` (default: the defaults) over the operating box (:class:`kite_gu.core.robust.OperatingBox`,
-changed with ``--box``, e.g. ``--box reel_in_speed_min=0.5`` or ``--box wind_speeds=[5,6,8]``)
+changed with ``--box``, e.g. ``--box requested_speed_min=2.0`` or ``--box wind_speeds=[5,6,8]``)
 and prints per controller the gains flown, the box, the measured bounds, whether it is
-certified and the margin. ``--scan`` adds the certified ranges of ``kappa`` and ``K_c`` over a
-small grid; ``--json`` writes the whole result.
+certified and the margin. ``--speeds`` picks the reel-in speeds of each grid point: ``schedule``
+(default) those the supervisor's reel-in schedule flies for the requested speeds
+``requested_speed_min``-``reel_in_speed_max`` (1.5-3.5 m/s), ``box`` the first certificate's
+range from ``reel_in_speed_min`` (0) up to the schedule's ceiling (for comparison). ``--scan``
+adds the certified ranges of ``kappa`` and ``K_c`` over a small grid; ``--json`` writes the
+whole result.
 
 Exit code 0 when both certificates hold, 1 otherwise, 2 on a bad parameter file or box setting.
 """
@@ -68,12 +73,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--box", action="append", default=[], metavar="KEY=VALUE", help="OperatingBox setting"
     )
+    ap.add_argument(
+        "--speeds",
+        choices=("schedule", "box"),
+        help="reel-in speeds of the box: those the schedule flies (default) or the first "
+        "certificate's 0 up to the schedule's ceiling (OperatingBox.speeds)",
+    )
     ap.add_argument("--scan", action="store_true", help="also scan kappa and K_c")
     ap.add_argument("--json", metavar="FILE", help="write the whole result as JSON")
     args = ap.parse_args(argv)
     try:
         params = load_params(args.params)
         box = OperatingBox()
+        if args.speeds is not None:
+            box = replace_path(box, "speeds", args.speeds)
         for item in args.box:
             key, sep, text = item.partition("=")
             if not sep or not key:

@@ -32,14 +32,30 @@ against 2.54 m/s measured, at 3 m/s). ``K`` covers both readings of the mass in
 ``eqn:GammaDotLawCoeffs1``: the wing's (the paper) and ``m_i(r)`` (the model's inertia, lines
 included).
 
-Result for the defaults (default box, see tests/test_certificate.py): the velocity-angle loop
-with ``K_c = 0.6`` is certified; the scheduled elevation loop ``kappa = [0.3, 1.5]`` is not,
-because ``rho`` collapses at the slowest reel-in speeds with a static position in light wind
-(the wing deep in the window, where ``C ~ sin(phi - phi_W)`` vanishes but the force-based
-``C_hat`` does not); it is certified over winds of 6-16 m/s at the wing. Independently of the
-certificate, the two-axis check finds unstable static positions at winds up to 5 m/s (up to
-7 m/s with the feed-forward's force dependence): the heading, which the elevation law does not
-steer, is outside Proposition 1's model.
+Result for the defaults (see tests/test_certificate.py), over winds of 3-16 m/s at the wing
+and 50-150 m of line:
+
+* Over the speeds the schedule flies (:class:`~kite_gu.core.robust.OperatingBox` ``speeds =
+  "schedule"``, the default: requested 1.5-3.5 m/s, flown 0.80-3.50 m/s, one speed per point
+  in light wind where the schedule flies ``0.8 vmax`` whatever is requested) both loops are
+  certified: ``rho`` 0.957-1.130 (the static wing is within 0.35 rad of the border at every
+  point), the scheduled elevation loop ``kappa = [0.3, 1.5]`` with margin 0.094 and decay rate
+  0.093 1/s (limited at ``r = 50 m`` with ``rho_min``), the velocity-angle loop ``K_c = 0.6``
+  with margin 0.100 and decay rate 0.050 1/s (limited at ``|W_a^p|_min / r_max``); the paper's
+  ``K_c = 0.28`` is not (every vertex Hurwitz, no common ``P``).
+* Over the first certificate's box (``speeds = "box"``: from holding the line up to
+  ``min(3.5, 0.8 vmax)``) the elevation loop is not certified, because ``rho`` collapses to
+  0.181 at the slowest reel-in speeds in light wind (the static wing deep in the window, where
+  ``C ~ sin(phi - phi_W)`` vanishes but the force-based ``C_hat`` does not); the schedule never
+  flies those speeds.
+* Not covered by either: the heading (azimuth) mode, which the elevation law does not steer.
+  The two-axis linearization of the nonlinear model closed with the flown law
+  (:func:`nonlinear_elevation_check`) is unstable at 9 of the 146 scheduled-speed points (at
+  3-4.5 m/s and one at 6 m/s, ``r = 150 m``), 8 with the feed-forward's force dependence; over
+  the old box at 40 of 200. Nor covered: the time variation of ``C_hat``, the saturations, the
+  reel-in's transients (the ramp at the hand-over, the overfly protection's slow-down) and a
+  wind estimate that differs from the wind at the wing (the schedule picks the speed from the
+  estimate).
 
 Solving is deterministic (Clarabel, else SCS; fixed grid, fixed bisection counts).
 """
@@ -436,9 +452,12 @@ def measurement_summary(meas: rb.BoxMeasurement) -> dict[str, Any]:
             "wind_speeds": list(meas.box.wind_speeds),
             "lengths": list(meas.lengths),
             "n_speeds": meas.box.n_speeds,
+            "speeds": meas.box.speeds,
+            "requested_speed_min": meas.box.requested_speed_min,
             "reel_in_speed_min": meas.box.reel_in_speed_min,
             "reel_in_speed_max": meas.box.reel_in_speed_max,
             "speed_tops": [list(t) for t in meas.speed_tops],
+            "speed_ranges": [list(t) for t in meas.speed_ranges],
         },
         "n_points": len(meas.points),
         "missing": [list(t) for t in meas.missing],
@@ -583,20 +602,28 @@ def format_report(cert: dict[str, Any]) -> str:
     m = cert["measurement"]
     g = m["grid"]
     e, va = cert["elevation"], cert["velocity_angle"]
+    if g["speeds"] == "schedule":
+        reel = (
+            "reel-in at the speeds the schedule flies for requested {:g}-{:g} m/s (up to {} "
+            "per point)".format(g["requested_speed_min"], g["reel_in_speed_max"], g["n_speeds"])
+        )
+    else:
+        reel = "reel-in {:g} m/s up to min({:g} m/s, the schedule's limit), {} per point".format(
+            g["reel_in_speed_min"], g["reel_in_speed_max"], g["n_speeds"]
+        )
     lines = [
         "Robust stability of the retraction loops (eqn:QuadStabCrit)",
         "",
         "Box: wind at the wing {:g}-{:g} m/s ({} speeds), line {:g}-{:g} m ({} lengths), "
-        "reel-in {:g} m/s up to min({:g} m/s, the schedule's limit), {} speeds per point".format(
+        "{} [speeds = {}]".format(
             g["wind_speeds"][0],
             g["wind_speeds"][-1],
             len(g["wind_speeds"]),
             g["lengths"][0],
             g["lengths"][-1],
             len(g["lengths"]),
-            g["reel_in_speed_min"],
-            g["reel_in_speed_max"],
-            g["n_speeds"],
+            reel,
+            g["speeds"],
         ),
         f"     static positions at theta_ref = {cert['theta_ref']:g} rad: {m['n_points']} "
         f"(grid points without one: {len(m['missing'])})",

@@ -130,6 +130,33 @@ class ReelInTable:
         return total / weight if weight > 0.0 else math.nan
 
 
+def scheduled_speed(
+    table: ReelInTable,
+    requested: float,
+    wind_speed: float,
+    r: float,
+    margin: float,
+    max_static_azimuth: float,
+    min_speed: float,
+) -> float:
+    """The retraction reel-in speed [m/s, > 0] the schedule flies (``control.reeling``, the one
+    definition the supervisor and the robustness certificate use)::
+
+        v = min(requested, margin * v_max(W, r), v(static azimuth = max_static_azimuth))
+        v = min(requested, max(v, min_speed))
+
+    at the (estimated) wind speed at the wing ``wind_speed`` [m/s] and line length ``r`` [m];
+    NaN where the table has no value for these inputs."""
+    vmax = table.max_reel_in(wind_speed, r)
+    if vmax != vmax:
+        return math.nan
+    v = min(requested, margin * vmax)
+    v_az = table.speed_for_azimuth(wind_speed, r, max_static_azimuth)
+    if v_az == v_az:
+        v = min(v, v_az)
+    return min(requested, max(v, min_speed))
+
+
 def _speed_at(vmax: float, azimuths: tuple[float, ...], limit: float) -> float:
     """Largest speed on one node's curve (``azimuths`` at ``FRACTIONS * vmax``) before the
     static azimuth first exceeds ``limit`` [m/s]."""

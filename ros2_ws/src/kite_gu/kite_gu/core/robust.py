@@ -109,10 +109,14 @@ part of the linear loop.
 ``theta_ref`` of the nominal plant in a uniform wind (:func:`equilibrium.steering_for_elevation`
 on :func:`ground_view.design_plant`) over a grid of wind speed at the wing, line length and
 reel-in speed, ``C = -d theta_ddot / d delta`` by central differences and ``C_hat`` from the
-equilibrium's line force with the masses of :class:`control.NominalMasses`. The same points
-give the velocity-angle loop's ``K`` (``eqn:GammaDotLawCoeffs1`` with the equilibrium's
-``C_L``, ``E_eq`` and ``|W_a|``) and ``|W_a^p|`` (the tangential part of the apparent wind at
-the equilibrium). :mod:`kite_gu.core.certificate` builds the certificates from them.
+equilibrium's line force with the masses of :class:`control.NominalMasses`. The reel-in speeds
+of each ``(W, r)`` are those the supervisor's schedule flies there for the envelope's requested
+speeds (:class:`OperatingBox` ``speeds = "schedule"``, :func:`scheduled_reel_in_speed`), or the
+first certificate's box from holding the line up to the schedule's ceiling (``"box"``). The
+same points give the velocity-angle loop's ``K`` (``eqn:GammaDotLawCoeffs1`` with the
+equilibrium's ``C_L``, ``E_eq`` and ``|W_a|``) and ``|W_a^p|`` (the tangential part of the
+apparent wind at the equilibrium). :mod:`kite_gu.core.certificate` builds the certificates
+from them.
 """
 
 from __future__ import annotations
@@ -133,6 +137,7 @@ from .params import (
     EnvironmentParams,
     SystemParams,
     WingParams,
+    choice,
     param,
     record,
 )
@@ -825,10 +830,22 @@ class OperatingBox:
 
     Static positions at ``control.theta_ref`` of the nominal plant in a *uniform* wind of each
     of ``wind_speeds`` (the wind at the wing), at ``n_lengths`` line lengths from
-    ``control.supervisor.min_length`` to ``max_length`` and ``n_speeds`` reel-in speeds from
-    ``reel_in_speed_min`` up to the fastest one flown there: ``reel_in_speed_max``, and with
-    ``control.reeling.reel_in_schedule = "wind"`` at most ``reel_in_margin`` times the largest
-    speed with a static position (the supervisor's schedule, :mod:`kite_gu.core.reel_limit`).
+    ``control.supervisor.min_length`` to ``max_length``, and at the reel-in speeds of
+    ``speeds``:
+
+    * ``"schedule"`` (default): the speeds the supervisor's reel-in schedule flies there for a
+      requested speed from ``requested_speed_min`` to ``reel_in_speed_max``
+      (:func:`scheduled_reel_in_speed`: with ``control.reeling.reel_in_schedule = "wind"`` the
+      requested speed, at most ``reel_in_margin`` times the largest speed with a static
+      position and at most the speed whose static wing sits ``max_static_azimuth`` from the
+      wind, not below ``min_reel_in_speed``; with ``"fixed"`` the requested speed);
+      ``n_speeds`` evenly over that range (one where it is a single speed).
+    * ``"box"`` (the first certificate's box, kept for comparison): ``n_speeds`` from
+      ``reel_in_speed_min`` up to ``reel_in_speed_max``, with the ``"wind"`` schedule at most
+      ``reel_in_margin`` times the largest speed with a static position. It contains slow
+      reel-in speeds in light wind that the schedule never flies (the static wing deep in the
+      wind window).
+
     Grid points without a static position are not flown and are left out (and listed).
     """
 
@@ -846,13 +863,34 @@ class OperatingBox:
     n_lengths: int = param(
         3, "-", "line lengths of the grid, evenly from min_length to max_length", 2, 50
     )
+    speeds: str = choice(
+        "schedule",
+        ("schedule", "box"),
+        "reel-in speeds of each grid point: schedule = those the supervisor's reel-in schedule "
+        "flies there for the requested speeds requested_speed_min..reel_in_speed_max; box = "
+        "reel_in_speed_min up to min(reel_in_speed_max, the schedule's ceiling)",
+        source="chosen: the certificate covers the speeds that are flown (Supervisor."
+        "_schedule_reel_in); box is the first certificate's range",
+    )
+    requested_speed_min: float = param(
+        1.5,
+        "m/s",
+        "slowest requested reel-in speed of the envelope (speeds = schedule)",
+        0.0,
+        20.0,
+        source="chosen: the envelope's scenarios request 1.5-3.5 m/s (2.5 m/s by default)",
+    )
     reel_in_speed_min: float = param(
-        0.0, "m/s", "slowest reel-in speed of the box", 0.0, source="chosen: holding the line"
+        0.0,
+        "m/s",
+        "slowest reel-in speed of the box (speeds = box)",
+        0.0,
+        source="chosen: holding the line",
     )
     reel_in_speed_max: float = param(
         3.5,
         "m/s",
-        "fastest requested reel-in speed of the box",
+        "fastest requested reel-in speed of the envelope (both speed ranges)",
         0.0,
         20.0,
         lo_open=True,
@@ -861,6 +899,60 @@ class OperatingBox:
     n_speeds: int = param(
         6, "-", "reel-in speeds of the grid, evenly over the range flown at each point", 2, 50
     )
+
+
+def scheduled_reel_in_speed(
+    params: SystemParams, table, wind_speed: float, r: float, requested: float
+) -> float:
+    """The retraction reel-in speed [m/s, > 0] the supervisor schedules for the requested speed
+    ``requested`` [m/s, > 0] at the estimated wind speed at the wing ``wind_speed`` [m/s] and
+    line length ``r`` [m] (``control.reeling.reel_in_schedule``).
+
+    The supervisor's rule, :func:`kite_gu.core.reel_limit.scheduled_speed`: ``"wind"``:
+    ``min(requested, max(min(requested, margin vmax(W, r), v_az(W, r)),
+    min_reel_in_speed))`` with ``vmax`` the largest speed with a static position at
+    ``theta_ref`` and ``v_az`` the speed whose static wing sits ``max_static_azimuth`` from the
+    wind (``table``: :class:`~kite_gu.core.reel_limit.ReelInTable`); ``"fixed"``: ``requested``.
+    NaN where the table has no value (the supervisor then holds its last speed).
+    """
+    from .reel_limit import scheduled_speed
+
+    reel = params.control.reeling
+    if reel.reel_in_schedule != "wind":
+        return float(requested)
+    return float(
+        scheduled_speed(
+            table,
+            requested,
+            wind_speed,
+            r,
+            reel.reel_in_margin,
+            reel.max_static_azimuth,
+            reel.min_reel_in_speed,
+        )
+    )
+
+
+def box_speeds(
+    params: SystemParams, box: OperatingBox, table, wind_speed: float, r: float
+) -> tuple[float, float, tuple[float, ...]]:
+    """Reel-in speeds [m/s] of the grid point ``(wind_speed, r)``: ``(slowest, fastest,
+    speeds)`` by ``box.speeds`` (:class:`OperatingBox`; ``table`` as for
+    :func:`scheduled_reel_in_speed`, ``None`` with the ``"fixed"`` schedule). ``speeds`` is
+    empty where the range is empty (``fastest < slowest``)."""
+    reel = params.control.reeling
+    if box.speeds == "schedule":
+        lo = scheduled_reel_in_speed(params, table, wind_speed, r, box.requested_speed_min)
+        hi = scheduled_reel_in_speed(params, table, wind_speed, r, box.reel_in_speed_max)
+    else:
+        lo, hi = box.reel_in_speed_min, box.reel_in_speed_max
+        if table is not None:
+            hi = min(hi, reel.reel_in_margin * table.max_reel_in(wind_speed, r))
+    if not hi >= lo:
+        return float(lo), float(hi), ()
+    if hi - lo <= 1e-9 * max(1.0, hi):
+        return float(lo), float(hi), (float(lo),)
+    return float(lo), float(hi), tuple(float(v) for v in np.linspace(lo, hi, box.n_speeds))
 
 
 @dataclass(frozen=True)
@@ -923,6 +1015,7 @@ class BoxMeasurement:
     points: tuple[BoxPoint, ...]
     missing: tuple[tuple[float, float, float], ...]  # (W, r, v) without a static position
     speed_tops: tuple[tuple[float, float, float], ...]  # (W, r, fastest speed flown there)
+    speed_ranges: tuple[tuple[float, float, float, float], ...] = ()  # (W, r, slowest, fastest)
 
     def extremes(self, key: str) -> tuple[BoxPoint, BoxPoint]:
         """The points with the smallest and the largest value of ``key`` (a point attribute
@@ -1052,7 +1145,7 @@ def _point(
 
 _MEASURED: dict[str, BoxMeasurement] = {}
 #: bump when the measurement changes meaning (invalidates the in-process memo)
-MEASUREMENT_VERSION = 2
+MEASUREMENT_VERSION = 3
 
 
 def _measure_key(params: SystemParams, box: OperatingBox) -> str:
@@ -1067,7 +1160,12 @@ def _measure_key(params: SystemParams, box: OperatingBox) -> str:
     data["control"] = {
         "theta_ref": c.theta_ref,
         "supervisor": [c.supervisor.min_length, c.supervisor.max_length],
-        "reeling": [c.reeling.reel_in_schedule, c.reeling.reel_in_margin],
+        "reeling": [
+            c.reeling.reel_in_schedule,
+            c.reeling.reel_in_margin,
+            c.reeling.max_static_azimuth,
+            c.reeling.min_reel_in_speed,
+        ],
     }
     data["box"] = to_mapping(box)
     data["version"] = MEASUREMENT_VERSION
@@ -1107,7 +1205,10 @@ def measure_box(params: SystemParams, box: OperatingBox | None = None) -> BoxMea
     winds = box.wind_speeds
     if any(b <= a for a, b in zip(winds, winds[1:], strict=False)):
         raise ValueError(f"wind_speeds must be increasing, got {winds}")
-    _check_interval("reel_in_speed", box.reel_in_speed_min, box.reel_in_speed_max)
+    if box.speeds == "schedule":
+        _check_interval("requested reel-in speed", box.requested_speed_min, box.reel_in_speed_max)
+    else:
+        _check_interval("reel_in_speed", box.reel_in_speed_min, box.reel_in_speed_max)
     key = _measure_key(params, box)
     if key in _MEASURED:
         return _MEASURED[key]
@@ -1116,18 +1217,17 @@ def measure_box(params: SystemParams, box: OperatingBox | None = None) -> BoxMea
     table = reel_in_table(params) if reel.reel_in_schedule == "wind" else None
     masses = NominalMasses(params)
     theta = params.control.theta_ref
-    points, missing, tops = [], [], []
+    points, missing, tops, ranges = [], [], [], []
     for w in winds:
         plant = design_plant(params, w)
         for r in lengths:
-            top = box.reel_in_speed_max
-            if table is not None:
-                top = min(top, reel.reel_in_margin * table.max_reel_in(w, r))
-            tops.append((float(w), float(r), float(top)))
-            if not top >= box.reel_in_speed_min:
-                missing.append((float(w), float(r), float(box.reel_in_speed_min)))
+            lo, hi, speeds = box_speeds(params, box, table, w, r)
+            tops.append((float(w), float(r), float(hi)))
+            ranges.append((float(w), float(r), float(lo), float(hi)))
+            if not speeds:
+                missing.append((float(w), float(r), float(lo)))
                 continue
-            for v in np.linspace(box.reel_in_speed_min, top, box.n_speeds):
+            for v in speeds:
                 try:
                     points.append(_point(plant, masses, params, theta, r, float(v), w))
                 except NoEquilibrium:
@@ -1140,6 +1240,27 @@ def measure_box(params: SystemParams, box: OperatingBox | None = None) -> BoxMea
         points=tuple(points),
         missing=tuple(missing),
         speed_tops=tuple(tops),
+        speed_ranges=tuple(ranges),
     )
     _MEASURED[key] = out
     return out
+
+
+def measure_point(
+    params: SystemParams, wind_speed: float, r: float, reel_in_speed: float
+) -> BoxPoint:
+    """One static position at ``control.theta_ref`` measured as :func:`measure_box` measures
+    each grid point: the nominal plant in a uniform wind of ``wind_speed`` [m/s] at the wing,
+    line length ``r`` [m], reel-in speed ``reel_in_speed`` [m/s, > 0].
+
+    Raises
+    ------
+    kite_gu.core.equilibrium.NoEquilibrium
+        where no static position exists
+    """
+    from .control import NominalMasses
+    from .ground_view import design_plant
+
+    plant = design_plant(params, wind_speed)
+    theta = params.control.theta_ref
+    return _point(plant, NominalMasses(params), params, theta, r, reel_in_speed, wind_speed)
