@@ -87,8 +87,8 @@ def main(argv: list[str] | None = None) -> int:
     w = params.wind
     print(
         f"Power cycles, in-process: W0 = {w.speed} m/s, turbulence {w.turbulence_intensity}, "
-        f"retraction controller '{rp.controller}', reel-in "
-        f"{-params.control.reeling.retraction_speed} m/s, r "
+        f"retraction controller '{rp.controller}', requested reel-in "
+        f"{-params.control.reeling.retraction_speed} m/s (flown: v_in), r "
         f"{params.control.supervisor.max_length:.0f} -> "
         f"{params.control.supervisor.min_length:.0f} m, theta_ref "
         f"{params.control.theta_ref} rad"

@@ -38,7 +38,7 @@ from .estimator import Estimate
 from .ground_view import ground_view
 from .params import ControlParams, RetractionParams, SystemParams
 from .records import builder
-from .reel_limit import ReelInTable, reel_in_table
+from .reel_limit import ReelInTable, reel_in_table, scheduled_speed
 
 _TWO_PI = 2.0 * math.pi
 _HALF_PI = 0.5 * math.pi
@@ -291,6 +291,8 @@ class Supervisor:
         self._dt = 0.0
         self._settled_since = math.nan
         self._vel_lp = (math.nan, math.nan)
+        self._schedule_key = None  # (wind, r, speed) of the last table reading
+        self._border_memo = None  # (r, wind, speed, angles) of the last _border
         self._resume = phase
         self._started = False
         self.last: ControlOutput | None = None
@@ -432,15 +434,25 @@ class Supervisor:
         req = -self.reel.retraction_speed
         if self.reel.reel_in_schedule != "wind":
             return req
-        vmax = self.table.max_reel_in(est.wind_speed, est.r)
-        if vmax != vmax:
+        # The inputs change slowly (a low-passed wind, the line at a few m/s): the table is
+        # read again when they have moved by 1 cm/s or 0.5 m (this runs every period).
+        key = self._schedule_key
+        w, r = est.wind_speed, est.r
+        if key is not None and abs(w - key[0]) < 0.01 and abs(r - key[1]) < 0.5:
+            return key[2]
+        v = self._schedule_from_table(req, w, r)
+        self._schedule_key = (w, r, v) if w == w and r == r else None
+        return v
+
+    def _schedule_from_table(self, req: float, w: float, r: float) -> float:
+        rl = self.reel
+        v = scheduled_speed(
+            self.table, req, w, r, rl.reel_in_margin, rl.max_static_azimuth, rl.min_reel_in_speed
+        )
+        if v != v:
             last = self._reel_in_speed
             return req if last != last else last
-        v = min(req, self.reel.reel_in_margin * vmax)
-        v_az = self.table.speed_for_azimuth(est.wind_speed, est.r, self.reel.max_static_azimuth)
-        if v_az == v_az:
-            v = min(v, v_az)
-        return min(req, max(v, self.reel.min_reel_in_speed))
+        return v
 
     def _operating_azimuth(self, est_wind: float, r: float) -> float:
         """Azimuth from the wind [rad] of the static wing at ``theta_ref`` reeled in at the
@@ -455,6 +467,9 @@ class Supervisor:
         (``control.transition``), each moved in to the retraction operating point (the static
         position at the scheduled reel-in speed and the estimated wind ``wind``) where that lies
         nearer the wind."""
+        memo = self._border_memo
+        if memo is not None and memo[0] == r and memo[1] == wind and memo[2] == self._reel_in_speed:
+            return memo[3]
         tr = self.c.transition
         target, a0, a1, done = (
             tr.target_azimuth,
@@ -467,7 +482,9 @@ class Supervisor:
             target, a1 = min(target, op), min(a1, op)
             done = min(done, op - tr.done_margin)
             a0 = min(a0, 0.5 * a1)
-        return target, a0, a1, done
+        out = (target, a0, a1, done)
+        self._border_memo = (r, wind, self._reel_in_speed, out)
+        return out
 
     def _reel_in(self, phi_rel: float, r: float, wind: float) -> float:
         """Where the reel-in speed stands, from the wing's angle from the wind on its side,
