@@ -524,16 +524,21 @@ def test_operating_point_moves_the_transition_in_when_it_lies_nearer_the_wind():
     assert target == pytest.approx(1.1) and a1 == pytest.approx(1.1)
     assert done == pytest.approx(min(tr.done_azimuth, 1.1 - tr.done_margin))
     assert a0 == pytest.approx(min(tr.reel_in_start_azimuth, 0.55))
-    # an operating point beyond the border changes nothing
+    # an operating point beyond the border moves the target out to it, at most to the
+    # schedule's azimuth limit (1.9 rad); ramp and hand-over stay
     far = ReelInTable(1.0, (4.0, 6.0), (50.0, 150.0), ((2.0, 2.0),) * 2, (((2.0,) * 6,) * 2,) * 2)
     sup = ctl.Supervisor(NO_FF, table=far)
     sup._reel_in_speed = 1.0
     assert sup._border(100.0, 5.0) == (
-        tr.target_azimuth,
+        NO_FF.control.reeling.max_static_azimuth,
         tr.reel_in_start_azimuth,
         tr.reel_in_full_azimuth,
         tr.done_azimuth,
     )
+    mid = ReelInTable(1.0, (4.0, 6.0), (50.0, 150.0), ((2.0, 2.0),) * 2, (((1.7,) * 6,) * 2,) * 2)
+    sup = ctl.Supervisor(NO_FF, table=mid)
+    sup._reel_in_speed = 1.0
+    assert sup._border(100.0, 5.0)[0] == pytest.approx(1.7)
     # without a wind estimate: the angles as given
     assert sup._border(100.0, math.nan)[0] == tr.target_azimuth
 

@@ -464,9 +464,10 @@ class Supervisor:
     def _border(self, r: float, wind: float = math.nan) -> tuple[float, float, float, float]:
         """Angles from the wind [rad] that shape the transition at line length ``r``: the
         target, the start and the end of the reel-in ramp and the hand-over
-        (``control.transition``), each moved in to the retraction operating point (the static
-        position at the scheduled reel-in speed and the estimated wind ``wind``) where that lies
-        nearer the wind."""
+        (``control.transition``). With ``operating_point = equilibrium`` the target is the
+        retraction's operating point (the static position at the scheduled reel-in speed and
+        the estimated wind ``wind``), at most ``reeling.max_static_azimuth``, and the ramp's end
+        and the hand-over move in to it where it lies nearer the wind than they do."""
         memo = self._border_memo
         if memo is not None and memo[0] == r and memo[1] == wind and memo[2] == self._reel_in_speed:
             return memo[3]
@@ -479,7 +480,11 @@ class Supervisor:
         )
         op = self._operating_azimuth(wind, r) if tr.operating_point == "equilibrium" else math.nan
         if op == op:
-            target, a1 = min(target, op), min(a1, op)
+            # the target is the static position wherever it lies, up to the schedule's azimuth
+            # limit: short of the border with a slow reel-in, beyond it with a fast one (held at
+            # the border the wing is pushed on by the radial wind and never settles)
+            target = min(op, self.reel.max_static_azimuth) if op > target else op
+            a1 = min(a1, op)
             done = min(done, op - tr.done_margin)
             a0 = min(a0, 0.5 * a1)
         out = (target, a0, a1, done)
