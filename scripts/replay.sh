@@ -69,7 +69,9 @@ python -m kite_gu.apps.wait_graph /estimator/estimate=2 /gu/steering_cmd=1 --tim
   || { cleanup; die "the graph did not come up"; }
 # the replay waits for a subscriber on each of its topics (the estimator) before it starts
 set +e
+# in lockstep with the controller's answers, as the simulator runs the recorded graph
 (exe replay_node --ros-args -p "bag:=$bag" -p "rate:=$rate" -p wait_for_subscribers:=20.0 \
+  -p lockstep:=/gu/steering_cmd \
   -p 'topics:=["/gu/line_angles", "/gu/drums", "/gu/wind"]') >"$out/logs/replay_node.log" 2>&1
 rc=$?
 set -e

@@ -169,10 +169,17 @@ def test_controller_node_answers_each_estimate_and_goes_safe(ros):
         ]
         assert all(m.name == ["steering"] and math.isfinite(m.position[0]) for m in cmds[:10])
         assert states[-1].header.frame_id == "figure_eight"
-        # invalid estimates for longer than estimate_timeout: safe phase, neutral steering
-        for k in range(11, 50):
+        # invalid estimates for longer than estimate_timeout, the line angles still good: safe
+        # phase, the wing parked (steered towards safe_elevation by the angles alone)
+        for k in range(11, 40):
             pub.publish(_estimate_msg(0.01 * k, valid=False))
         assert spin_until(node, lambda: "safe" in phases, 10.0), phases
+        assert spin_until(node, lambda: len(cmds) >= 39, 10.0)
+        assert spin_until(node, lambda: any(m.header.frame_id == "park" for m in states), 10.0)
+        assert math.isfinite(cmds[-1].position[0]) and cmds[-1].position[0] != 0.0
+        # the line angles lost too: nothing to steer by, neutral steering
+        for k in range(40, 50):
+            pub.publish(_estimate_msg(0.01 * k, valid=False, angles_ok=0.0))
         assert spin_until(node, lambda: len(cmds) >= 49, 10.0)
         assert cmds[-1].position[0] == 0.0
         # a malformed estimate is answered with the safe command, not with silence

@@ -393,7 +393,16 @@ def test_realtime_mode_steps_without_commands():
     """Real time: steps against the wall clock with the latest commands, no handshake."""
     domain = new_domain()
     cmd = Commander(domain, answer_until_ns=-1)  # never answers
-    sim = SimProcess(domain, "sim.mode:=realtime", "sim.realtime_factor:=5.0", "sim.duration:=0.5")
+    # startup_subscribers 1: the real-time sim never waits once started, so it starts only
+    # when every topic it publishes has matched the commander's subscription (no race with
+    # discovery: a subscription discovered late would lose the first samples)
+    sim = SimProcess(
+        domain,
+        "sim.mode:=realtime",
+        "sim.realtime_factor:=5.0",
+        "sim.duration:=0.5",
+        "sim.startup_subscribers:=1",
+    )
     try:
         wait_for(lambda: cmd.last_diag().get("ended") == "duration", 25.0, "ended=duration")
         wait_for(lambda: len(cmd.clock) >= 51, 2.0, "51 /clock messages")

@@ -32,6 +32,16 @@ loop : bool
 keep_alive : bool
     stay up after the end until SIGINT/SIGTERM (default false: exit 0 once every reliable
     subscriber has acknowledged the last messages, at most 5 s)
+lockstep : str
+    an answer topic recorded in the bag (default empty: off), e.g. ``/gu/steering_cmd``: a
+    stamped message (stamp ``t``) is published only once the live graph has answered, on
+    that topic, every stamp before ``t`` that the bag holds an answer for, as the simulator's
+    lockstep waits for the command of each step. The replayed graph then sees its inputs in
+    the order of the recorded run (the controller's phase reaches the estimator before the
+    next sample), whatever the machine's load
+lockstep_timeout : float
+    wait at most this long [s] (default 2.0) for one answer; then go on (counted in the
+    diagnostics, ``lockstep timeouts``)
 
 The node runs on the wall clock (no ``use_sim_time``). ``/diagnostics`` (1 Hz) carries the
 published count of each topic (key: the output topic name), ``state`` and ``bag_time`` [s].
@@ -41,6 +51,7 @@ published count of each topic (key: the output topic name), ``state`` and ``bag_
 
 from __future__ import annotations
 
+import struct
 import sys
 import threading
 import time
@@ -106,8 +117,10 @@ class ReplayNode(KiteNode):
         self.wait = declare(self, "wait_for_subscribers", 5.0, "wait for subscribers [s]")
         self.loop = declare(self, "loop", False, "start over at the end")
         self.keep_alive = declare(self, "keep_alive", False, "stay up after the end")
+        self.lockstep = declare(self, "lockstep", "", "answer topic to wait for; empty: off")
+        self.lockstep_timeout = declare(self, "lockstep_timeout", 2.0, "one answer's wait [s]")
         names = {"bag", "rate", "topics", "exclude", "remap", "publish_clock"}
-        names |= {"wait_for_subscribers", "loop", "keep_alive"}
+        names |= {"wait_for_subscribers", "loop", "keep_alive", "lockstep", "lockstep_timeout"}
         self.add_on_set_parameters_callback(read_only_guard(names))
         if self.get_parameter("use_sim_time").value:
             raise SystemExit(self._fatal(f"{NAME} runs on the wall clock: do not set use_sim_time"))
@@ -120,6 +133,10 @@ class ReplayNode(KiteNode):
             )
         if not self.wait >= 0:
             raise SystemExit(self._fatal(f"wait_for_subscribers must be >= 0 s, got {self.wait}"))
+        if not self.lockstep_timeout > 0:
+            raise SystemExit(
+                self._fatal(f"lockstep_timeout must be > 0 s, got {self.lockstep_timeout}")
+            )
         if not bag:
             raise SystemExit(self._fatal("parameter bag (the bag to replay) is required"))
         self.bag = Path(bag).expanduser()
@@ -189,6 +206,7 @@ class ReplayNode(KiteNode):
                 durability=DurabilityPolicy.VOLATILE,
             )
             self.clock_pub = self.create_publisher(Clock, itf.CLOCK, qos)
+        self._setup_lockstep(by_topic)
         self.state = "waiting"
         self.bag_time = 0
         self.clock_count = 0
@@ -202,6 +220,66 @@ class ReplayNode(KiteNode):
             )
             + (" + /clock" if self.publish_clock else "")
         )
+
+    def _setup_lockstep(self, by_topic) -> None:
+        """The recorded answer stamps, the live answers' subscription, the stamped outputs."""
+        self.lockstep_timeouts = 0
+        self.answers: list[int] = []  # recorded answer stamps [ns], sorted
+        self._answered: set[int] = set()
+        self._answer_cv = threading.Condition()
+        self._stamped = {s for s, o in self.outs.items() if _has_header(o.msgtype)}
+        if not self.lockstep:
+            return
+        topic = _abs(self.lockstep)
+        if topic not in by_topic:
+            raise SystemExit(self._fatal(f"lockstep: topic {topic} is not in bag {self.bag}"))
+        types = {c.msgtype for c in by_topic[topic]}
+        if len(types) != 1 or not _has_header(next(iter(types))):
+            raise SystemExit(self._fatal(f"lockstep: {topic} is not one stamped message type"))
+        if topic in {o.topic for o in self.outs.values()}:
+            raise SystemExit(self._fatal(f"lockstep: {topic} is also replayed"))
+        with kbag.open_bag(self.bag) as reader:
+            conns = [c for c in reader.connections if c.topic == topic]
+            recorded = _checked(reader.messages(connections=conns), self.bag)
+            self.answers = sorted({header_stamp_ns(raw) for _, _, raw in recorded})
+        cls = kbag.message_class(types.pop())
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=1000,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.VOLATILE,
+        )
+        self.create_subscription(cls, topic, self._on_answer, qos, raw=True)
+        self.lockstep_topic = topic
+
+    def _on_answer(self, data: bytes) -> None:
+        with self._answer_cv:
+            self._answered.add(header_stamp_ns(data))
+            self._answer_cv.notify_all()
+
+    def _await_answers(self, stamp: int, pos: int, stop: threading.Event) -> int:
+        """Wait until every recorded answer stamp before ``stamp`` (from index ``pos`` on) is
+        answered live; return the index of the first recorded answer not before ``stamp``."""
+        answers = self.answers
+        while pos < len(answers) and answers[pos] < stamp:
+            want = answers[pos]
+            with self._answer_cv:
+                ok = self._answer_cv.wait_for(
+                    lambda want=want: want in self._answered or stop.is_set(),
+                    self.lockstep_timeout,
+                )
+                self._answered.discard(want)
+            if stop.is_set():
+                return pos
+            if not ok:
+                self.lockstep_timeouts += 1
+                self.get_logger().warning(
+                    f"lockstep: no answer on {self.lockstep_topic} for stamp "
+                    f"{want * 1e-9:.3f} s within {self.lockstep_timeout:g} s; going on",
+                    throttle_duration_sec=5.0,
+                )
+            pos += 1
+        return pos
 
     # ------------------------------------------------------------------------------ play
     def _outputs(self):
@@ -269,6 +347,11 @@ class ReplayNode(KiteNode):
         rate = self.rate
         last_clock = None
         t0_bag = t0_wall = None
+        lockstep = bool(self.answers)
+        stamped = self._stamped
+        pos = 0  # next recorded answer stamp to wait for
+        with self._answer_cv:
+            self._answered.clear()
         with kbag.open_bag(self.bag) as reader:
             conns = [c for c in reader.connections if c.topic in outs or c.topic == ticks]
             for conn, t, raw in _checked(reader.messages(connections=conns), self.bag):
@@ -289,6 +372,10 @@ class ReplayNode(KiteNode):
                     self.clock_count += 1
                 out = outs.get(conn.topic)
                 if out is not None:
+                    if lockstep and conn.topic in stamped:
+                        pos = self._await_answers(header_stamp_ns(raw), pos, stop)
+                        if stop.is_set():
+                            return
                     out.pub.publish(bytes(raw))
                     out.count += 1
 
@@ -300,6 +387,8 @@ class ReplayNode(KiteNode):
             "bag_time": self.bag_time * 1e-9,
             "/clock published": self.clock_count,
         }
+        if self.lockstep:
+            values["lockstep timeouts"] = self.lockstep_timeouts
         for o in self.outs.values():
             values[o.topic] = o.count
         return values
@@ -316,6 +405,19 @@ def _checked(messages, path):
         except Exception as exc:  # noqa: BLE001 - rosbags reader errors
             raise kbag.BagError(f"cannot read bag {path}: {exc}") from None
         yield item
+
+
+def header_stamp_ns(data: bytes) -> int:
+    """Stamp [ns] of a serialized message that starts with a ``std_msgs/Header`` (CDR: a
+    4-byte encapsulation header, then ``int32 sec``, ``uint32 nanosec``)."""
+    order = "<" if data[1] & 1 else ">"
+    sec, nsec = struct.unpack_from(order + "iI", data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+def _has_header(msgtype: str) -> bool:
+    fields = kbag.message_class(msgtype).get_fields_and_field_types()
+    return next(iter(fields), None) == "header"
 
 
 def _abs(name: str) -> str:
