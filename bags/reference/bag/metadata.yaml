@@ -3,15 +3,15 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 63340000000
+    nanoseconds: 63510000000
   files:
   - duration:
-      nanoseconds: 63340000000
-    message_count: 78327
+      nanoseconds: 63510000000
+    message_count: 78679
     path: bag.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 78327
+  message_count: 78679
   relative_file_paths:
   - bag.mcap
   ros_distro: rosbags
@@ -19,7 +19,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 109
+  - message_count: 269
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:
@@ -42,7 +42,7 @@ rosbag2_bagfile_information:
       type: diagnostic_msgs/msg/DiagnosticArray
       type_description_hash: 
         RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-  - message_count: 160
+  - message_count: 161
     topic_metadata:
       name: /parameter_events
       offered_qos_profiles:
@@ -118,9 +118,9 @@ rosbag2_bagfile_information:
       type: rcl_interfaces/msg/Log
       type_description_hash: 
         RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac
-  - message_count: 6334
+  - message_count: 6350
     topic_metadata:
-      name: /gu/main_drum_cmd
+      name: /estimator/estimate
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
@@ -141,9 +141,9 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 6334
+  - message_count: 6350
     topic_metadata:
-      name: /reeling/state
+      name: /estimator/wind
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
@@ -161,9 +161,9 @@ rosbag2_bagfile_information:
           sec: 9223372036
         reliability: reliable
       serialization_format: cdr
-      type: sensor_msgs/msg/JointState
+      type: geometry_msgs/msg/Vector3Stamped
       type_description_hash: 
-        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+        RIHS01_d4829622288cbb443886e7ea94ea5671a3b1be6bab4ad04224432a65f7d7887a
   - message_count: 4
     topic_metadata:
       name: /controller/phase
@@ -187,7 +187,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-  - message_count: 1110
+  - message_count: 1103
     topic_metadata:
       name: /controller/reel_in_scale
       offered_qos_profiles:
@@ -233,7 +233,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 6333
+  - message_count: 6350
     topic_metadata:
       name: /controller/state
       offered_qos_profiles:
@@ -256,7 +256,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 6334
+  - message_count: 6350
     topic_metadata:
       name: /gu/steering_cmd
       offered_qos_profiles:
@@ -279,9 +279,9 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 6334
+  - message_count: 6350
     topic_metadata:
-      name: /estimator/estimate
+      name: /gu/main_drum_cmd
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
@@ -302,9 +302,9 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 6334
+  - message_count: 6350
     topic_metadata:
-      name: /estimator/wind
+      name: /reeling/state
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:
@@ -322,10 +322,10 @@ rosbag2_bagfile_information:
           sec: 9223372036
         reliability: reliable
       serialization_format: cdr
-      type: geometry_msgs/msg/Vector3Stamped
+      type: sensor_msgs/msg/JointState
       type_description_hash: 
-        RIHS01_d4829622288cbb443886e7ea94ea5671a3b1be6bab4ad04224432a65f7d7887a
-  - message_count: 6335
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 6352
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -348,7 +348,7 @@ rosbag2_bagfile_information:
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-  - message_count: 6334
+  - message_count: 6351
     topic_metadata:
       name: /gu/drums
       offered_qos_profiles:
@@ -371,7 +371,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 6334
+  - message_count: 6351
     topic_metadata:
       name: /gu/line_angles
       offered_qos_profiles:
@@ -394,7 +394,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 633
+  - message_count: 635
     topic_metadata:
       name: /gu/wind
       offered_qos_profiles:
@@ -417,7 +417,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/Vector3Stamped
       type_description_hash: 
         RIHS01_d4829622288cbb443886e7ea94ea5671a3b1be6bab4ad04224432a65f7d7887a
-  - message_count: 6335
+  - message_count: 6351
     topic_metadata:
       name: /sim/kite_odom
       offered_qos_profiles:
@@ -440,7 +440,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-  - message_count: 6335
+  - message_count: 6351
     topic_metadata:
       name: /sim/state
       offered_qos_profiles:
@@ -463,7 +463,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 6335
+  - message_count: 6351
     topic_metadata:
       name: /sim/wind
       offered_qos_profiles:
