@@ -493,3 +493,51 @@ def test_recorder_throughput(ros, tmp_path):
         f"= {cpu / max(written, 1) * 1e6:.1f} us/msg (including its start-up)"
     )
     assert rc == 0 and written == count
+
+
+def test_lockstep_order_puts_samples_in_stamp_order_with_the_simulators_topic_order():
+    """A sample logged after one with a later stamp (the recorder behind its clock) is
+    released first; samples of one stamp in interface.SENSOR_ORDER; times never go back."""
+    from rclpy.serialization import serialize_message
+
+    from kite_gu.nodes.replay_node import _in_stamp_order, header_stamp_ns
+
+    class Conn:
+        def __init__(self, topic):
+            self.topic = topic
+
+    def sample(topic, stamp_ns):
+        msg = itf.joint_state(stamp_ns * 1e-9, ["a"], [0.0])
+        return Conn(topic), serialize_message(msg)
+
+    ms = 1_000_000
+    logged = [  # (topic, stamp, log time): drums of 20 ms logged before the angles of 10 ms
+        (itf.DRUMS, 10, 10),
+        (itf.DRUMS, 20, 20),
+        (itf.LINE_ANGLES, 10, 20),
+        (itf.WIND, 20, 20),
+        (itf.LINE_ANGLES, 20, 20),
+        ("/clock", None, 30),
+    ]
+    items = []
+    for topic, stamp, log in logged:
+        conn, raw = sample(topic, (stamp or 0) * ms)
+        items.append((conn, log * ms, raw))
+    stamped = {itf.DRUMS, itf.LINE_ANGLES, itf.WIND}
+    out = list(_in_stamp_order(iter(items), stamped))
+    order = [(c.topic, t // ms) for c, t, _ in out]
+    assert order == [
+        (itf.LINE_ANGLES, 10),
+        (itf.DRUMS, 10),
+        (itf.LINE_ANGLES, 20),
+        (itf.WIND, 20),
+        (itf.DRUMS, 20),
+        ("/clock", 30),
+    ]
+    assert [header_stamp_ns(r) // ms for c, _, r in out if c.topic in stamped] == [
+        10,
+        10,
+        20,
+        20,
+        20,
+    ]

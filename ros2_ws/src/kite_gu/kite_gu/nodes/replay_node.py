@@ -36,7 +36,8 @@ lockstep : str
     an answer topic recorded in the bag (default empty: off), e.g. ``/gu/steering_cmd``: a
     stamped message (stamp ``t``) is published only once the live graph has answered, on
     that topic, every stamp before ``t`` that the bag holds an answer for, as the simulator's
-    lockstep waits for the command of each step. The replayed graph then sees its inputs in
+    lockstep waits for the command of each step. The stamped messages are then published in
+    stamp order and ``/clock`` follows their stamps, so the replayed graph sees its inputs in
     the order of the recorded run (the controller's phase reaches the estimator before the
     next sample), whatever the machine's load
 lockstep_timeout : float
@@ -51,6 +52,7 @@ published count of each topic (key: the output topic name), ``state`` and ``bag_
 
 from __future__ import annotations
 
+import heapq
 import struct
 import sys
 import threading
@@ -354,7 +356,10 @@ class ReplayNode(KiteNode):
             self._answered.clear()
         with kbag.open_bag(self.bag) as reader:
             conns = [c for c in reader.connections if c.topic in outs or c.topic == ticks]
-            for conn, t, raw in _checked(reader.messages(connections=conns), self.bag):
+            items = _checked(reader.messages(connections=conns), self.bag)
+            if lockstep:  # in stamp order, as the simulator published them
+                items = _in_stamp_order(items, stamped)
+            for conn, t, raw in items:
                 if stop.is_set():
                     return
                 if t0_bag is None:
@@ -405,6 +410,40 @@ def _checked(messages, path):
         except Exception as exc:  # noqa: BLE001 - rosbags reader errors
             raise kbag.BagError(f"cannot read bag {path}: {exc}") from None
         yield item
+
+
+#: how far [ns of bag time] a message may be logged after one with a later stamp (a recorder
+#: behind on a loaded machine logs samples seconds late: 6.7 s measured in the test suite)
+REORDER_WINDOW_NS = 60_000_000_000
+
+
+def _in_stamp_order(items, stamped: set[str]):
+    """The bag's messages with the stamped topics' ones in header-stamp order, each message's
+    time its stamp (else its log time, never going backwards).
+
+    The recorder logs a message at the latest ``/clock`` it has received, so a sample of step
+    ``k`` can be logged after one of step ``k + 1`` (the clock ticked between their deliveries;
+    on a loaded machine the recorder's data callbacks fall seconds behind its clock).
+    A lockstep replay in log order would then wait for the answer to step ``k`` before
+    publishing the sample it needs. Messages are held up to :data:`REORDER_WINDOW_NS` and
+    released in stamp order, those of one stamp in the simulator's order
+    (``interface.SENSOR_ORDER``)."""
+    rank = {topic: k for k, topic in enumerate(itf.SENSOR_ORDER)}
+    heap: list = []
+    seq = 0
+    last = None
+    for conn, t, raw in items:
+        key = header_stamp_ns(raw) if conn.topic in stamped else t
+        heapq.heappush(heap, (key, rank.get(conn.topic, len(rank)), seq, conn, raw))
+        seq += 1
+        while heap and heap[0][0] < t - REORDER_WINDOW_NS:
+            key, _, _, c, r = heapq.heappop(heap)
+            last = key if last is None else max(last, key)
+            yield c, last, r
+    while heap:
+        key, _, _, c, r = heapq.heappop(heap)
+        last = key if last is None else max(last, key)
+        yield c, last, r
 
 
 def header_stamp_ns(data: bytes) -> int:

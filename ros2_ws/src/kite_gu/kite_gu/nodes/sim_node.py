@@ -478,7 +478,7 @@ class SimNode(KiteNode):
         """``/clock``, the samples due and the truth of step ``k``."""
         sec, nsec = divmod(self.t_k_ns, 1_000_000_000)
         self.pub_clock.publish(self.w_clock.encode(sec, nsec))
-        if meas is not None:
+        if meas is not None:  # in the order of interface.SENSOR_ORDER
             if meas.load_cell is not None:
                 self.force = meas.load_cell.force
             s = meas.line_angles

@@ -25,6 +25,8 @@ CLOCK = "/clock"
 LINE_ANGLES = "/gu/line_angles"
 DRUMS = "/gu/drums"
 WIND = "/gu/wind"
+#: the order sim_node publishes the samples of one step in (a lockstep replay keeps it)
+SENSOR_ORDER = (LINE_ANGLES, WIND, DRUMS)
 STEERING_CMD = "/gu/steering_cmd"
 MAIN_DRUM_CMD = "/gu/main_drum_cmd"
 PHASE = "/controller/phase"
