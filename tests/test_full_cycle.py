@@ -1,5 +1,9 @@
-"""The whole graph through scripts/full_cycle.sh: both retraction controllers, two cycles each,
-every node its own process over DDS, recorded to a bag; the bag against the interface doc."""
+"""The whole graph through scripts/full_cycle.sh: the elevation controller two cycles (the
+relaunch included), the velocity-angle one one cycle, on a shorter line range (50 -> 110 m:
+about 100 s a cycle instead of 170 s, the graph's time is most of the suite's), every node its
+own process over DDS, recorded to a bag; the bag against the interface doc. The default
+scenario's three cycles are flown in-process (tests/test_control.py) and through the graph by
+the main job and the reproduction."""
 
 from __future__ import annotations
 
@@ -28,21 +32,26 @@ def _run(out: Path, *args: str, timeout: float = 600.0) -> subprocess.CompletedP
     )
 
 
-@pytest.fixture(scope="module", params=["elevation", "velocity-angle"])
+#: the line range of these runs (the default reels out to 150 m)
+SHORT = ("--set", "control.supervisor.max_length=110")
+CYCLES = {"elevation": 2, "velocity-angle": 1}
+
+
+@pytest.fixture(scope="module", params=list(CYCLES))
 def flown(request, tmp_path_factory):
     out = tmp_path_factory.mktemp(request.param.replace("-", "_"))
-    proc = _run(out, "--retraction", request.param, "--cycles", "2")
+    proc = _run(out, "--retraction", request.param, "--cycles", str(CYCLES[request.param]), *SHORT)
     return request.param, out, proc
 
 
-def test_two_cycles_complete_through_the_graph(flown):
+def test_the_cycles_complete_through_the_graph(flown):
     name, out, proc = flown
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     m = json.loads((out / "metrics.json").read_text())
-    assert m["complete_cycles"] >= 2
+    assert m["complete_cycles"] == CYCLES[name]
     assert m["within_safety_bounds"]
     assert m["missed_deadlines"] == 0
-    for c in m["cycles"][:2]:
+    for c in m["cycles"]:
         assert c["complete"]
         assert c["net_energy"] > 0.0, c
         assert c["retraction_tracking_error"] < 0.25, c
@@ -52,7 +61,7 @@ def test_two_cycles_complete_through_the_graph(flown):
 def test_bag_holds_every_documented_topic(flown):
     from kite_gu import bag as kbag
 
-    _, out, proc = flown
+    name, out, proc = flown
     bag = out / "bag"
     assert (bag / "metadata.yaml").exists()
     types = {
@@ -100,12 +109,11 @@ def test_bag_holds_every_documented_topic(flown):
     assert checked == set(names)
     # lockstep: one sample of each stream and one command of each kind per control period
     n = counts[itf.SIM_STATE]
-    assert n > 2 * 100 * 100  # two cycles are more than 200 s at 100 Hz
+    assert n > CYCLES[name] * 80 * 100  # a cycle is more than 80 s at 100 Hz
     for topic in (itf.LINE_ANGLES, itf.DRUMS, itf.STEERING_CMD, itf.MAIN_DRUM_CMD, itf.ESTIMATE):
         assert abs(counts[topic] - n) <= 2, (topic, counts[topic], n)
     assert math.isclose(counts[itf.WIND], n / 10, rel_tol=0.01, abs_tol=2)
-    assert phases[:4] == ["traction", "transition", "retraction", "traction"]
-    assert phases[-1] == "done"
+    assert phases == ["traction", "transition", "retraction"] * CYCLES[name] + ["done"], phases
 
 
 def test_bad_options_are_refused(tmp_path):
@@ -132,7 +140,7 @@ def test_replay_reproduces_the_recorded_decisions(flown, tmp_path):
             str(ROOT / "scripts" / "replay.sh"),
             str(out / "bag"),
             "--rate",
-            "4",
+            "0",  # as fast as the lockstep with the replayed controller goes
             "--out",
             str(tmp_path / "replay"),
         ],
@@ -192,7 +200,7 @@ def test_replay_of_the_committed_reference_bag(tmp_path):
             str(ROOT / "scripts" / "replay.sh"),
             str(ref / "bag"),
             "--rate",
-            "4",
+            "0",  # as fast as the lockstep with the replayed controller goes
             "--out",
             str(tmp_path / "replay"),
         ],
