@@ -405,9 +405,16 @@ def test_realtime_mode_steps_without_commands():
     )
     try:
         wait_for(lambda: cmd.last_diag().get("ended") == "duration", 25.0, "ended=duration")
-        wait_for(lambda: len(cmd.clock) >= 51, 2.0, "51 /clock messages")
-        assert cmd.clock == [k * DT_NS for k in range(51)]
+        # every step's truth (/sim/state keeps 1000 samples for a slow reader); /clock keeps
+        # 10 (CLOCK_QOS), so a loaded test process may miss some of the 2 ms ticks, but what
+        # it gets goes forward in whole steps to the end
+        wait_for(lambda: len(cmd.state) >= 51, 5.0, "51 /sim/state messages")
+        assert [itf.stamp_ns(m.header.stamp) for m in cmd.state] == [k * DT_NS for k in range(51)]
+        wait_for(lambda: cmd.clock and cmd.clock[-1] == 50 * DT_NS, 5.0, "/clock at 0.5 s")
+        assert cmd.clock == sorted(set(cmd.clock))
+        assert all(c % DT_NS == 0 for c in cmd.clock)
         d = cmd.last_diag()
+        assert d["steps"] == "50"
         assert d["missed_deadlines"] == "0"
         # it stepped without a single command answered; how fast is the machine's business
         # (no wall-time threshold in a test), only that it reports a rate
