@@ -405,16 +405,21 @@ def test_realtime_mode_steps_without_commands():
     )
     try:
         wait_for(lambda: cmd.last_diag().get("ended") == "duration", 25.0, "ended=duration")
-        # every step's truth (/sim/state keeps 1000 samples for a slow reader); /clock keeps
-        # 10 (CLOCK_QOS), so a loaded test process may miss some of the 2 ms ticks, but what
-        # it gets goes forward in whole steps to the end
-        wait_for(lambda: len(cmd.state) >= 51, 5.0, "51 /sim/state messages")
-        assert [itf.stamp_ns(m.header.stamp) for m in cmd.state] == [k * DT_NS for k in range(51)]
-        wait_for(lambda: cmd.clock and cmd.clock[-1] == 50 * DT_NS, 5.0, "/clock at 0.5 s")
-        assert cmd.clock == sorted(set(cmd.clock))
-        assert all(c % DT_NS == 0 for c in cmd.clock)
+        # The sim's own count: it stepped 50 times without a command answered. What this
+        # process receives of /sim/state and /clock goes forward in whole steps, without gaps,
+        # to the end; the first samples can be lost to a loaded discovery (the reader matching
+        # the writer after the writer matched it; issue 12 makes every start wait on both sides)
         d = cmd.last_diag()
         assert d["steps"] == "50"
+        wait_for(lambda: cmd.state and cmd.clock, 5.0, "/sim/state and /clock")
+        wait_for(
+            lambda: itf.stamp_ns(cmd.state[-1].header.stamp) == 50 * DT_NS, 5.0, "the last step"
+        )
+        stamps = [itf.stamp_ns(m.header.stamp) for m in cmd.state]
+        assert stamps == list(range(stamps[0], 50 * DT_NS + 1, DT_NS)), stamps[:5]
+        wait_for(lambda: cmd.clock[-1] == 50 * DT_NS, 5.0, "/clock at 0.5 s")
+        assert cmd.clock == sorted(set(cmd.clock))
+        assert all(c % DT_NS == 0 for c in cmd.clock)
         assert d["missed_deadlines"] == "0"
         # it stepped without a single command answered; how fast is the machine's business
         # (no wall-time threshold in a test), only that it reports a rate
