@@ -10,9 +10,11 @@ captured stderr) each update is one line::
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import sys
 import time
-from typing import TextIO
+from collections.abc import Callable, Sequence
+from typing import Any, TextIO
 
 
 def bar(fraction: float, width: int = 20) -> str:
@@ -115,3 +117,30 @@ class Progress:
         else:
             self.stream.write(text + "\n")
         self.stream.flush()
+
+
+def run_parallel(
+    fn: Callable[[Any], Any],
+    items: Sequence[Any],
+    jobs: int,
+    on_result: Callable[[int, Any], None],
+    bar: Progress,
+) -> None:
+    """``fn(item)`` for each of ``items`` on ``jobs`` processes (in this one if ``jobs <= 1``),
+    in the given order; ``on_result(index, result)`` as each one finishes, the bar redrawn
+    every second while none does, and closed at the end. ``fn`` must be picklable for
+    ``jobs > 1`` (a module-level function or a ``functools.partial`` of one)."""
+    if jobs <= 1:
+        for i, item in enumerate(items):
+            on_result(i, fn(item))
+    else:
+        with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
+            futures = {pool.submit(fn, item): i for i, item in enumerate(items)}
+            pending = set(futures)
+            while pending:
+                finished, pending = cf.wait(pending, timeout=1.0, return_when=cf.FIRST_COMPLETED)
+                for fut in finished:
+                    on_result(futures[fut], fut.result())
+                if not finished:
+                    bar.refresh()
+    bar.close()

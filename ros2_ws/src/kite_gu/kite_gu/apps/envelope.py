@@ -46,8 +46,8 @@ a cell could not be run, 2 on a bad option.
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import csv
+import functools
 import itertools
 import json
 import math
@@ -64,6 +64,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from kite_gu import scenario
+from kite_gu.analysis.report import json_safe
 from kite_gu.core import control as ctl
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.metrics import CycleMetrics
@@ -525,7 +526,7 @@ def run_cells(
 ) -> list[dict]:
     """Fly ``cells`` on ``jobs`` processes (in this one if 1) with a progress bar and the time
     left on stderr; rows in the order of ``cells``."""
-    from kite_gu.analysis.progress import Progress
+    from kite_gu.analysis.progress import Progress, run_parallel
 
     costs = [cell_cost(c, setup) for c in cells]
     bar = Progress(sum(costs) or 1.0, len(cells), prefix="[envelope] ")
@@ -539,20 +540,13 @@ def run_cells(
             log(f"{cells[i].label()}: {row['error']}")
 
     order = sorted(range(len(cells)), key=lambda i: -costs[i])  # longest first
-    if jobs <= 1:
-        for i in order:
-            done(i, fly_cell(cells[i], setup))
-    else:
-        with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {pool.submit(fly_cell, cells[i], setup): i for i in order}
-            pending = set(futures)
-            while pending:
-                finished, pending = cf.wait(pending, timeout=1.0, return_when=cf.FIRST_COMPLETED)
-                for fut in finished:
-                    done(futures[fut], fut.result())
-                if not finished:
-                    bar.refresh()
-    bar.close()
+    run_parallel(
+        functools.partial(fly_cell, setup=setup),
+        [cells[i] for i in order],
+        jobs,
+        lambda k, row: done(order[k], row),
+        bar,
+    )
     return [rows[i] for i in range(len(cells))]
 
 
@@ -615,21 +609,6 @@ def _cell_text(v: Any) -> str:
     if isinstance(v, float):
         return "" if not math.isfinite(v) else f"{v:.6g}"
     return str(v)
-
-
-def _json_safe(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {str(k): _json_safe(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_json_safe(x) for x in v]
-    if isinstance(v, float | np.floating):
-        f = float(v)
-        return f if math.isfinite(f) else None
-    if isinstance(v, np.integer):
-        return int(v)
-    if isinstance(v, np.bool_):
-        return bool(v)
-    return v
 
 
 def write_csv(path: Path, rows: list[dict]) -> None:
@@ -851,7 +830,7 @@ def write_outputs(out: Path, rows: list[dict], meta: dict) -> dict:
         "figures": figures,
         "rows": rows,
     }
-    (out / "envelope.json").write_text(json.dumps(_json_safe(doc), indent=1) + "\n")
+    (out / "envelope.json").write_text(json.dumps(json_safe(doc), indent=1) + "\n")
     return counts
 
 

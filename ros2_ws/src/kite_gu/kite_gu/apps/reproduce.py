@@ -51,7 +51,6 @@ or not the claims hold (they are results); non-zero only when something failed t
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import csv
 import json
 import math
@@ -491,7 +490,7 @@ def run_tasks(tasks: list[Task], jobs: int, log: Callable[[str], None]) -> dict[
     """Execute ``tasks`` on ``jobs`` processes (in this process if 1), with a progress bar on
     stderr (:class:`kite_gu.analysis.progress.Progress`; the estimate of the time left weighs
     each task by its expected simulated time ``Task.cost``). ``log`` is kept for messages."""
-    from kite_gu.analysis.progress import Progress
+    from kite_gu.analysis.progress import Progress, run_parallel
 
     results: dict[tuple, dict] = {}
     bar = Progress(sum(t.cost for t in tasks), len(tasks), prefix="[reproduce] ")
@@ -501,21 +500,7 @@ def run_tasks(tasks: list[Task], jobs: int, log: Callable[[str], None]) -> dict[
         status = "ERROR" if "error" in res else res.get("ended", "ok")
         bar.advance(task.cost, f"{task.label()}: {status}, {res['wall']:.1f} s")
 
-    if jobs <= 1:
-        for task in tasks:
-            progress(task, execute(task))
-        bar.close()
-        return results
-    with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(execute, task): task for task in tasks}
-        pending = set(futures)
-        while pending:
-            finished, pending = cf.wait(pending, timeout=1.0, return_when=cf.FIRST_COMPLETED)
-            for fut in finished:
-                progress(futures[fut], fut.result())
-            if not finished:
-                bar.refresh()
-    bar.close()
+    run_parallel(execute, tasks, jobs, lambda i, res: progress(tasks[i], res), bar)
     return results
 
 
