@@ -31,7 +31,11 @@ from kite_gu.ros import interface as itf
 
 DT_NS = 10_000_000  # control.rate = 100 Hz in config/system.yaml
 STEERING, TORQUE = 0.0, 20.0
-_DOMAIN_BASE = 1 + (os.getpid() % 20) * 5  # 1..96; this module uses base .. base + 4
+#: this module's domains: base .. base + 9 (1..100), one per run, never reused within the module:
+#: a reused domain can still hold the module-scoped run's commander, whose subscriptions then
+#: satisfy a new sim's start-up check before the new test's own have matched
+_DOMAINS = 10
+_DOMAIN_BASE = 1 + (os.getpid() % 10) * _DOMAINS
 _next_domain = [0]
 
 
@@ -45,7 +49,9 @@ def sim_node_exe() -> str:
 
 
 def new_domain() -> int:
-    d = _DOMAIN_BASE + _next_domain[0] % 5
+    if _next_domain[0] >= _DOMAINS:
+        raise RuntimeError(f"test_sim_node needs more than {_DOMAINS} domains: raise _DOMAINS")
+    d = _DOMAIN_BASE + _next_domain[0]
     _next_domain[0] += 1
     return d
 
@@ -405,10 +411,11 @@ def test_realtime_mode_steps_without_commands():
     )
     try:
         wait_for(lambda: cmd.last_diag().get("ended") == "duration", 25.0, "ended=duration")
-        # The sim's own count: it stepped 50 times without a command answered. What this
-        # process receives of /sim/state and /clock goes forward in whole steps, without gaps,
-        # to the end; the first samples can be lost to a loaded discovery (the reader matching
-        # the writer after the writer matched it; issue 12 makes every start wait on both sides)
+        # The sim's own count: it stepped 50 times without a command answered. What arrives of
+        # /sim/state goes forward in whole steps, without gaps, to the end; its first samples
+        # can still be lost (1 run in 7 here): the sim waits until its writers matched the
+        # readers, not until the readers matched the writers (issue 12). /clock keeps 10
+        # (CLOCK_QOS), so of its 2 ms ticks only order and end are checked.
         d = cmd.last_diag()
         assert d["steps"] == "50"
         wait_for(lambda: cmd.state and cmd.clock, 5.0, "/sim/state and /clock")
