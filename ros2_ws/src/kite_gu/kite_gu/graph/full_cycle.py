@@ -1,0 +1,190 @@
+"""Fly full power cycles through the ROS 2 node graph and record everything to a bag.
+
+    python -m kite_gu.graph.full_cycle [SCENARIO OPTIONS] [--realtime] [--compression none|zstd]
+        [--compose] [--max-sim-time S] [--out DIR]       (what scripts/full_cycle.sh runs)
+
+The steps, in order: options (:mod:`kite_gu.apps.full_cycle_args`), the run's directory with
+``params.yaml``; the recorder, then the estimator, controller and reeling nodes (or one
+container of the three); wait until the graph is connected (:mod:`kite_gu.graph.topology`,
+both sides of discovery); sim_node, which waits for its subscribers and the command
+publishers before its first step; the :class:`~kite_gu.graph.monitor.Monitor` until the cycles
+are done (carrying out the process faults on the processes); every node stopped at once, then
+the recorder; the bag's metrics. :func:`run` is the same job for Python callers (the paper
+reproduction, the soak run, the tests), with a progress callback instead of parsing output.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from kite_gu import scenario
+from kite_gu.apps import full_cycle_args
+from kite_gu.core.errors import ConfigError
+from kite_gu.graph import topology
+from kite_gu.graph.monitor import Monitor, ProcessFaults, Progress
+from kite_gu.graph.observe import NotConnected, Observer
+from kite_gu.graph.processes import Graph, Interrupted, interrupt_on_signals, python_command
+
+CONNECT_TIMEOUT_S = 60.0
+CONTROL_NODES = ("estimator_node", "controller_node", "reeling_node")
+
+
+def _say(text: str) -> None:
+    print(f"full_cycle: {text}", file=sys.stderr, flush=True)
+
+
+@dataclass
+class Options:
+    """What a run needs beyond its scenario (the graph options of full_cycle_args)."""
+
+    compression: str = "none"
+    compose: bool = False
+    max_sim_time: float | None = None
+    connect_timeout: float = CONNECT_TIMEOUT_S
+
+
+@dataclass
+class Result:
+    """How a run ended."""
+
+    out: Path
+    monitor: int
+    """the monitor's exit code (0: the cycles are done; see kite_gu.graph.monitor)"""
+    metrics: int | None
+    """bag_metrics' exit code (None: not run, the graph did not come up)"""
+    wall: float
+    """wall seconds from the sim's start to the end of the cycles"""
+    exit_codes: dict
+    pids: dict
+
+    @property
+    def code(self) -> int:
+        """The script's exit code: 0 only if every cycle completed within the safety bounds."""
+        if self.monitor != 0 or self.metrics is None:
+            return 1
+        return self.metrics
+
+
+ISOLATION = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")
+
+
+def isolated_env(env: dict | None = None) -> dict:
+    """The environment of a run: discovery on this machine only, a domain of its own unless
+    ``ROS_DOMAIN_ID`` is set (the one definition of the isolation the scripts and tests use).
+
+    The launcher's own participants (observer, monitor) must be in the same domain: the two
+    :data:`ISOLATION` variables are set in this process's environment too.
+    """
+    env = dict(os.environ if env is None else env)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    if not env.get("ROS_DOMAIN_ID"):
+        env["ROS_DOMAIN_ID"] = str(os.getpid() % 100 + 1)
+    env["PYTHONUNBUFFERED"] = "1"
+    for k in ISOLATION:
+        os.environ[k] = env[k]
+    return env
+
+
+def start_nodes(g: Graph, out: Path, opts: Options) -> list[str]:
+    """The recorder and the control nodes (or their container); the names started."""
+    config = f"config:={out / 'params.yaml'}"
+    g.start_node(
+        "recorder_node",
+        ["-p", config, "-p", f"output:={out / 'bag'}", "-p", f"compression:={opts.compression}"],
+    )
+    sim_time = ["-p", config, "-p", "use_sim_time:=true"]
+    if opts.compose:
+        g.start(
+            "container",
+            [*python_command("kite_gu.apps.container"), "--nodes", ",".join(topology.CONTAINED)]
+            + ["--ros-args", *sim_time],
+        )
+    else:
+        for n in CONTROL_NODES:
+            g.start_node(n, sim_time)
+    return ["recorder_node", *CONTROL_NODES]
+
+
+def run(
+    sc: scenario.Scenario,
+    out: Path,
+    opts: Options,
+    on_progress: Callable[[Progress], None] | None = None,
+    on_tick: Callable[[Graph], None] | None = None,
+    env: dict | None = None,
+) -> Result:
+    """Fly the scenario through the graph into ``out`` (made by full_cycle_args.write_run).
+
+    ``on_progress`` gets the monitor's progress at each phase change, ``on_tick`` the
+    :class:`Graph` about every 0.1 s (e.g. to sample the processes' memory).
+    """
+    p = sc.params
+    cycles = p.control.supervisor.cycles
+    with Graph(out / "logs", env=isolated_env(env), say=_say) as g:
+        nodes = start_nodes(g, out, opts)
+        try:
+            with Observer("full_cycle_observer") as obs:
+                obs.wait_connected(nodes, opts.connect_timeout)
+        except NotConnected as exc:
+            g.close()
+            _say(f"the nodes did not come up ({exc}); see {out / 'logs'}/")
+            return Result(out, 6, None, 0.0, g.exited(), {})
+        # sim_node waits for the command publishers and for the subscribers of its streams
+        # (estimator, reeling, recorder) before the first step, so nothing is lost at the start
+        sim_args = ["-p", f"config:={out / 'params.yaml'}", "-p", "sim.startup_subscribers:=3"]
+        g.start_node("sim_node", sim_args)
+        faults = ProcessFaults(list(sc.process_faults), g) if sc.process_faults else None
+        tick = (lambda: on_tick(g)) if on_tick else None
+        t0 = time.monotonic()
+        with Monitor(cycles, faults=faults, on_progress=on_progress, on_tick=tick) as mon:
+            code = mon.run(max_sim_time=opts.max_sim_time or 1e9)
+        wall = time.monotonic() - t0
+        pids = {n: pr.pid for n, pr in g.procs.items()}
+        # the nodes first, all at once, then the recorder (started first), which hears all
+        codes = g.stop(last=["recorder_node"])
+    metrics = subprocess.run(
+        [
+            *python_command("kite_gu.apps.bag_metrics"),
+            str(out / "bag"),
+            "--out",
+            str(out / "metrics.json"),
+            "--cycles",
+            str(cycles),
+            "--wall-time",
+            repr(wall),
+        ],
+        check=False,
+    ).returncode
+    return Result(out, code, metrics, wall, codes, pids)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = full_cycle_args.parser()
+    args = ap.parse_args(argv)
+    try:
+        sc, out = full_cycle_args.resolve(args)
+    except ConfigError as exc:
+        print(f"{ap.prog}: error: {exc}", file=sys.stderr)
+        return 2
+    out = full_cycle_args.write_run(sc, out)
+    opts = Options(args.compression, args.compose, args.max_sim_time)
+    try:
+        with interrupt_on_signals():
+            res = run(sc, out, opts)
+    except Interrupted as exc:
+        _say(f"interrupted ({exc}); every node stopped")
+        return exc.exit_code
+    _say(f"bag {out / 'bag'}, metrics {out / 'metrics.json'}, logs {out / 'logs'}/")
+    if res.monitor != 0:
+        _say(f"the run did not finish its cycles (monitor exit {res.monitor}); see {out}/logs/")
+    return res.code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,308 @@
+"""The node processes of one run, owned the way a launch system owns them.
+
+:class:`Graph` starts processes (each with its log file, optionally under a prefix such as
+``ip netns exec NAME env ROS_STATIC_PEERS=...``), kills, stops (SIGSTOP/SIGCONT) and restarts
+single ones (the process faults), stops all at once or one group, and collects exit codes. It
+is a context manager: leaving the ``with`` block by any path (return, exception, SIGINT or
+SIGTERM turned into :class:`Interrupted` by :func:`interrupt_on_signals`) stops every process it
+started, and only those, by PID.
+
+The processes are named; a name starts once (a restart keeps it). Nothing here imports rclpy:
+waiting for the DDS graph is :mod:`kite_gu.graph.observe`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+STOP_TIMEOUT_S = 10.0
+"""wall seconds a process has after SIGTERM before it is killed"""
+
+PACKAGE = "kite_gu"
+
+
+class Interrupted(Exception):
+    """SIGINT or SIGTERM reached the launcher (``signum`` says which)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+
+@contextlib.contextmanager
+def interrupt_on_signals() -> Iterator[None]:
+    """Within the block, SIGINT and SIGTERM raise :class:`Interrupted` (so every ``finally``
+    and ``with`` cleans up); the previous handlers come back afterwards."""
+
+    def handler(signum, _frame):
+        raise Interrupted(signum)
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def node_command(name: str) -> list[str]:
+    """The command that runs node executable ``name`` of the package: ``ros2 run`` where a
+    ``ros2`` command exists, else the installed executable (what ``ros2 run`` would exec)."""
+    if shutil.which("ros2"):
+        return ["ros2", "run", PACKAGE, name]
+    from ament_index_python.packages import get_package_prefix
+
+    exe = Path(get_package_prefix(PACKAGE)) / "lib" / PACKAGE / name
+    if not os.access(exe, os.X_OK):
+        raise FileNotFoundError(f"{exe} is not an executable (is the package built?)")
+    return [str(exe)]
+
+
+def python_command(module: str) -> list[str]:
+    """``python -m module`` with this interpreter."""
+    return [sys.executable, "-m", module]
+
+
+@dataclass
+class Process:
+    """One started process: what ran it, where it logs, how it ended."""
+
+    name: str
+    argv: list[str]
+    log: Path | None
+    group: str = ""
+    prefix: list[str] = field(default_factory=list)
+    env: dict[str, str] | None = None
+    popen: subprocess.Popen | None = None
+    started: float = 0.0
+    """wall time (``time.time()``) of the start"""
+    restarts: int = 0
+    stopped: bool = False
+    """SIGSTOPped (a fault) and not continued yet"""
+    earlier: list[subprocess.Popen] = field(default_factory=list)
+    """the processes of this name before a restart"""
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid if self.popen else -1
+
+    def running(self) -> bool:
+        return self.popen is not None and self.popen.poll() is None
+
+    @property
+    def returncode(self) -> int | None:
+        return None if self.popen is None else self.popen.poll()
+
+
+class Graph:
+    """The processes of one run (see the module docstring).
+
+    Parameters
+    ----------
+    logs : Path or None
+        directory of the log files (``<name>.log``, stdout and stderr); None: no logs
+    env : mapping, optional
+        the environment of every process (default: this process's)
+    say : callable, optional
+        where the launcher's own lines go (default: stderr with a ``[graph]`` prefix)
+    """
+
+    def __init__(self, logs: Path | None, env: Mapping[str, str] | None = None, say=None):
+        self.logs = Path(logs) if logs is not None else None
+        if self.logs is not None:
+            self.logs.mkdir(parents=True, exist_ok=True)
+        self.env = dict(os.environ if env is None else env)
+        self.procs: dict[str, Process] = {}
+        self.say = say or (lambda text: print(f"[graph] {text}", file=sys.stderr, flush=True))
+
+    # ------------------------------------------------------------------------- starting
+    def start(
+        self,
+        name: str,
+        argv: Sequence[str],
+        *,
+        group: str = "",
+        prefix: Sequence[str] = (),
+        env: Mapping[str, str] | None = None,
+        log: str | None = None,
+    ) -> Process:
+        """Start ``prefix + argv`` as process ``name`` (its log ``<log or name>.log``)."""
+        if name in self.procs:
+            raise ValueError(f"a process named {name!r} was started already")
+        log_path = None if self.logs is None else self.logs / f"{log or name}.log"
+        p = Process(name, list(argv), log_path, group, list(prefix), dict(env) if env else None)
+        self._spawn(p, append=False)
+        self.procs[name] = p
+        return p
+
+    def start_node(
+        self,
+        name: str,
+        ros_args: Sequence[str] = (),
+        *,
+        args: Sequence[str] = (),
+        group: str = "",
+        prefix: Sequence[str] = (),
+        env: Mapping[str, str] | None = None,
+        executable: str | None = None,
+    ) -> Process:
+        """Start node executable ``executable or name`` with ``args`` then ``--ros-args``."""
+        argv = [*node_command(executable or name), *args]
+        if ros_args:
+            argv += ["--ros-args", *ros_args]
+        return self.start(name, argv, group=group, prefix=prefix, env=env)
+
+    def _spawn(self, p: Process, append: bool) -> None:
+        env = dict(self.env)
+        env.update(p.env or {})
+        env.setdefault("PYTHONUNBUFFERED", "1")
+        out = subprocess.DEVNULL
+        if p.log is not None:
+            out = open(p.log, "ab" if append else "wb")  # noqa: SIM115 (closed below)
+        try:
+            p.popen = subprocess.Popen(
+                [*p.prefix, *p.argv],
+                stdin=subprocess.DEVNULL,
+                stdout=out,
+                stderr=subprocess.STDOUT,
+                env=env,
+                # its own process group: a Ctrl-C on the terminal reaches the launcher only,
+                # which then stops everything in order
+                start_new_session=True,
+            )
+        finally:
+            if out is not subprocess.DEVNULL:
+                out.close()
+        p.started = time.time()
+        p.stopped = False
+
+    # ----------------------------------------------------------------------- inspecting
+    def __getitem__(self, name: str) -> Process:
+        return self.procs[name]
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.procs
+
+    def pids(self) -> dict[str, int]:
+        """``{name: pid}`` of the processes running now."""
+        return {n: p.pid for n, p in self.procs.items() if p.running()}
+
+    def exited(self) -> dict[str, int]:
+        """``{name: exit code}`` of the processes that ended (of their latest start)."""
+        return {n: p.returncode for n, p in self.procs.items() if p.returncode is not None}
+
+    def wait(self, name: str, timeout: float | None = None) -> int:
+        """Wait for process ``name`` to end; its exit code (TimeoutExpired after ``timeout``)."""
+        return self.procs[name].popen.wait(timeout)
+
+    # ------------------------------------------------------------------------ faults
+    def kill(self, name: str) -> int:
+        """SIGKILL to ``name`` (a process fault); its PID."""
+        p = self.procs[name]
+        p.popen.send_signal(signal.SIGKILL)
+        p.popen.wait()
+        return p.pid
+
+    def suspend(self, name: str) -> int:
+        p = self.procs[name]
+        p.popen.send_signal(signal.SIGSTOP)
+        p.stopped = True
+        return p.pid
+
+    def resume(self, name: str) -> int:
+        p = self.procs[name]
+        p.popen.send_signal(signal.SIGCONT)
+        p.stopped = False
+        return p.pid
+
+    def restart(self, name: str, extra_args: Sequence[str] = ()) -> Process:
+        """Start ``name`` again with its command line plus ``extra_args`` (the log appends)."""
+        p = self.procs[name]
+        if p.running():
+            raise RuntimeError(f"{name} (pid {p.pid}) is still running")
+        p.earlier.append(p.popen)
+        base = p.argv
+        p.argv = [*base, *extra_args]
+        self._spawn(p, append=True)
+        p.argv = base
+        p.restarts += 1
+        return p
+
+    # ----------------------------------------------------------------------- stopping
+    def stop(
+        self,
+        names: Iterable[str] | None = None,
+        *,
+        last: Iterable[str] = (),
+        timeout: float = STOP_TIMEOUT_S,
+        group: str | None = None,
+    ) -> dict[str, int]:
+        """Stop processes: SIGCONT and SIGTERM to all of them at once (one stopping alone
+        would leave the others without input long enough for their watchdogs to report it),
+        then to those in ``last`` (e.g. the recorder, which must hear everything the others
+        said); SIGKILL for any still running ``timeout`` s after its SIGTERM.
+
+        ``names`` (default: every process, or those of ``group``) selects what to stop.
+        Returns ``{name: exit code}`` of the stopped ones; a nonzero code other than the
+        SIGTERM one (-15) is reported through ``say`` with the log's path.
+        """
+        if names is None:
+            names = [n for n, p in self.procs.items() if group is None or p.group == group]
+        names = [n for n in names if n in self.procs]
+        last = [n for n in last if n in names]
+        first = [n for n in names if n not in last]
+        codes: dict[str, int] = {}
+        for batch in (first, last):
+            for n in batch:
+                self._terminate(self.procs[n])
+            for n in batch:
+                codes[n] = self._reap(self.procs[n], timeout)
+        return codes
+
+    def _terminate(self, p: Process) -> None:
+        if not p.running():
+            return
+        with contextlib.suppress(ProcessLookupError):
+            p.popen.send_signal(signal.SIGCONT)  # a node a fault stopped must hear the TERM
+            p.popen.send_signal(signal.SIGTERM)
+        p.stopped = False
+
+    def _reap(self, p: Process, timeout: float) -> int:
+        for old in p.earlier:
+            if old.poll() is None:
+                old.kill()
+            old.wait()
+        try:
+            rc = p.popen.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.say(f"{p.name} did not stop on SIGTERM within {timeout:g} s; killing it")
+            p.popen.kill()
+            rc = p.popen.wait()
+        if rc not in (0, -signal.SIGTERM):
+            where = f" (log: {p.log})" if p.log else ""
+            self.say(f"{p.name} exited with code {rc}{where}")
+        return rc
+
+    def close(self) -> None:
+        """Stop everything still running (idempotent; the ``with`` block's exit)."""
+        if any(p.running() for p in self.procs.values()):
+            self.stop()
+
+    def __enter__(self) -> Graph:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,86 @@
+"""Which node publishes and subscribes which topic: the one definition the launcher waits on.
+
+The graph is connected when, for every topic, each started node that subscribes it is seen as
+a subscriber and each started node that publishes it is seen as a publisher (both sides of
+discovery, counted from an observer's participant). ``tests/graph/test_topology.py`` checks
+these tables against the endpoints the running nodes actually create.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+from kite_gu.ros import interface as itf
+
+SIM_STREAMS = (
+    itf.CLOCK,
+    itf.LINE_ANGLES,
+    itf.DRUMS,
+    itf.WIND,
+    itf.SIM_ODOM,
+    itf.SIM_WIND,
+    itf.SIM_STATE,
+)
+"""what sim_node publishes besides its diagnostics"""
+
+PUBLISHES: dict[str, tuple[str, ...]] = {
+    "sim_node": (*SIM_STREAMS, itf.DIAGNOSTICS),
+    "estimator_node": (itf.ESTIMATE, itf.ESTIMATED_WIND, itf.DIAGNOSTICS),
+    "controller_node": (
+        itf.STEERING_CMD,
+        itf.CONTROLLER_STATE,
+        itf.PHASE,
+        itf.REEL_IN_SCALE,
+        itf.REEL_IN_SPEED,
+        itf.DIAGNOSTICS,
+    ),
+    "reeling_node": (itf.MAIN_DRUM_CMD, itf.REELING_STATE, itf.DIAGNOSTICS),
+    "recorder_node": (),
+}
+"""node -> the topics it publishes"""
+
+SUBSCRIBES: dict[str, tuple[str, ...]] = {
+    "sim_node": (itf.STEERING_CMD, itf.MAIN_DRUM_CMD),
+    "estimator_node": (itf.LINE_ANGLES, itf.DRUMS, itf.WIND, itf.PHASE),
+    "controller_node": (itf.ESTIMATE,),
+    "reeling_node": (itf.DRUMS, itf.PHASE, itf.REEL_IN_SCALE, itf.REEL_IN_SPEED),
+    "recorder_node": tuple(sorted({t for ts in PUBLISHES.values() for t in ts})),
+}
+"""node -> the topics it subscribes (the recorder: everything the graph publishes)"""
+
+CONTAINED = ("estimator_node", "controller_node", "reeling_node")
+"""the nodes ``--compose`` runs in one container process"""
+
+SIM_TIME = ("estimator_node", "controller_node", "reeling_node")
+"""the nodes that run on sim time (``use_sim_time:=true``; they also subscribe /clock)"""
+
+
+def wanted(
+    nodes: Iterable[str],
+    topics: Iterable[str] | None = None,
+    subscribes: Mapping[str, Iterable[str]] | None = None,
+) -> dict[str, tuple[int, int]]:
+    """``{topic: (publishers, subscribers)}`` the started ``nodes`` give each topic.
+
+    Only topics some started node subscribes or publishes are listed; ``topics`` narrows the
+    result further; ``subscribes`` replaces the table's entry of a node (a recorder told to
+    record some topics only). A node name not in the tables raises ``KeyError``.
+    """
+    nodes = list(nodes)
+    subs = dict(SUBSCRIBES, **(subscribes or {}))
+    out: dict[str, list[int]] = {}
+    for n in nodes:
+        for t in PUBLISHES[n]:
+            out.setdefault(t, [0, 0])[0] += 1
+        for t in subs[n]:
+            out.setdefault(t, [0, 0])[1] += 1
+    keep = None if topics is None else set(topics)
+    return {t: (p, s) for t, (p, s) in sorted(out.items()) if keep is None or t in keep}
+
+
+def links(
+    nodes: Iterable[str], subscribes: Mapping[str, Iterable[str]] | None = None
+) -> dict[str, tuple[int, int]]:
+    """The topics with both a publisher and a subscriber among ``nodes`` and their counts:
+    what must be discovered on both sides before data may flow."""
+    return {t: (p, s) for t, (p, s) in wanted(nodes, None, subscribes).items() if p and s}
