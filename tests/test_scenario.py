@@ -1,5 +1,5 @@
 """The scenario options (kite_gu.scenario): one mapping to parameters for the in-process run
-(scripts/run.sh, apps/cycles.py), the node graph (scripts/full_cycle.sh, apps/full_cycle_args.py)
+(scripts/run.sh, apps/cycles.py), the node graph (scripts/full_cycle.sh, kite_gu/graph/full_cycle.py)
 and the reproduction; the per-cycle fields both write; the new metrics on a hand-made series."""
 
 from __future__ import annotations
@@ -16,7 +16,8 @@ import pytest
 import yaml
 
 from kite_gu import scenario
-from kite_gu.apps import bag_metrics, cycles, full_cycle_args, reproduce, run_params
+from kite_gu.apps import bag_metrics, cycles, reproduce, run_params
+from kite_gu.graph import full_cycle
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.metrics import CycleMetrics, cycle_metrics, format_table
 from kite_gu.core.params import SystemParams, load_params, to_mapping
@@ -161,7 +162,7 @@ def test_bad_options_exit_2_naming_the_option(tool, argv, needle, tmp_path, caps
     if tool == "cycles":
         main, argv = cycles.main, [*argv, "--out", str(tmp_path / "c"), "--duration", "1"]
     else:
-        main, argv = full_cycle_args.main, [*argv, "--out", str(tmp_path / "g")]
+        main, argv = full_cycle.main, [*argv, "--out", str(tmp_path / "g")]
     try:
         code = main(argv)
     except SystemExit as exc:  # argparse
@@ -178,59 +179,43 @@ def test_in_process_run_refuses_process_faults(tmp_path, capsys):
     assert "kill:controller_node" in err and "node graph" in err
 
 
-def test_full_cycle_args_writes_the_run_and_prints_shell_assignments(tmp_path):
+def test_full_cycle_options_write_the_run(tmp_path):
     out = tmp_path / "run with space"
-    proc = subprocess.run(
-        [sys.executable, "-m", "kite_gu.apps.full_cycle_args", "--shell", "--out", str(out),
-         "--retraction", "velocity-angle", "--cycles", "2", "--wind-speed", "6",
-         "--reel-in-speed", "2", "--fault", "kill:controller_node@90", "--realtime",
-         "--compression", "zstd", "--max-sim-time", "300"],
-        capture_output=True, text=True, timeout=120,
+    args = full_cycle.parser().parse_args(
+        ["--out", str(out), "--retraction", "velocity-angle", "--cycles", "2",
+         "--wind-speed", "6", "--reel-in-speed", "2", "--fault", "kill:controller_node@90",
+         "--realtime", "--compression", "zstd", "--max-sim-time", "300"]
     )  # fmt: skip
-    assert proc.returncode == 0, proc.stderr
-    shell = subprocess.run(
-        ["bash", "-c", 'eval "$1"; printf "%s|" "$out" "$cycles" "$compression" "$compose" '
-         '"$max_sim_time" "$retraction" "$reel_in_speed"', "_", proc.stdout],
-        capture_output=True, text=True, timeout=30,
-    )  # fmt: skip
-    assert shell.stdout.split("|")[:-1] == [
-        str(out.resolve()),
-        "2",
-        "zstd",
-        "0",
-        "300.0",
-        "velocity_angle",
-        "2.0",
-    ]
+    sc, where = full_cycle.resolve(args)
+    assert where == out and not out.exists()  # resolve writes nothing
+    assert full_cycle.write_run(sc, where) == out.resolve()
+    assert (args.compression, args.compose, args.max_sim_time) == ("zstd", False, 300.0)
     p = load_params(out / "params.yaml")
     assert p.control.retraction.controller == "velocity_angle"
+    assert p.control.supervisor.cycles == 2
     assert p.wind.speed == 6.0 and p.control.reeling.retraction_speed == -2.0
     assert p.sim.mode == "realtime"
+    assert [f.text() for f in sc.process_faults] == ["kill:controller_node@90+2"]
     assert (out / "process_faults.txt").read_text() == "kill:controller_node@90+2\n"
     assert (out / "logs").is_dir()
     # an existing bag is refused, as is --compose with a process fault
     (out / "bag").mkdir()
-    assert full_cycle_args.main(["--out", str(out)]) == 2
+    assert full_cycle.main(["--out", str(out)]) == 2
     assert (
-        full_cycle_args.main(
+        full_cycle.main(
             ["--out", str(tmp_path / "c"), "--compose", "--fault", "stop:reeling_node@5+1"]
         )
         == 2
     )
+    assert not (tmp_path / "c").exists()
 
 
-def test_full_cycle_args_help_is_shell_code_printing_the_help():
+def test_full_cycle_help_names_the_scenario_and_graph_options():
     plain = subprocess.run(
-        [sys.executable, "-m", "kite_gu.apps.full_cycle_args", "--help"],
+        [sys.executable, "-m", "kite_gu.graph.full_cycle", "--help"],
         capture_output=True, text=True, timeout=60,
     )  # fmt: skip
-    shell = subprocess.run(
-        ["bash", "-c", 'eval "$("$0" -m kite_gu.apps.full_cycle_args --shell --help)"; echo NOT',
-         sys.executable],
-        capture_output=True, text=True, timeout=60,
-    )  # fmt: skip
-    assert plain.returncode == 0 and shell.returncode == 0
-    assert shell.stdout == plain.stdout
+    assert plain.returncode == 0, plain.stderr
     for opt in ("--wind-speed", "--reel-in-speed", "--veer", "--realtime", "--compose"):
         assert opt in plain.stdout
 

@@ -5,9 +5,13 @@
 ``A`` and ``B`` are two bags (rosbag2 directories or ``.mcap`` files), two run directories (every
 bag, ``*.json`` and ``*.csv`` under them, matched by relative path) or two single files.
 
-- Bags: every topic's messages are compared as serialized bytes (CDR), as a multiset per topic
-  (the recorder's interleaving of topics and publishers depends on the scheduler; the content of
-  each message must not). Topic sets and message types must agree too.
+- Bags: every message is decoded and compared by content (serialized again, so the padding
+  bytes a writer leaves uninitialized do not count): stamped messages stamp by stamp up to the
+  end both runs reached (a run goes on for a moment after its last cycle), unstamped ones as a
+  multiset per topic (the recorder's interleaving of topics and publishers depends on the
+  scheduler); a command's source tag ``<node>:<pid>`` counts without its pid. Topic sets and
+  message types must agree too; the wall-clock topics
+  (:data:`WALL_TOPICS`) are skipped unless ``--ignore-topic`` is given.
 - JSON files: compared as data, key by key; keys named with ``--ignore-key`` (default: those
   holding wall-clock measurements, :data:`WALL_KEYS`) are skipped at any depth.
 - CSV and other files: compared byte for byte.
@@ -19,12 +23,18 @@ identical, 1 when something differs or is missing on one side, 2 on a path it ca
 from __future__ import annotations
 
 import argparse
-import hashlib
+import dataclasses
 import json
+import re
 import sys
 from collections import Counter
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+WALL_TOPICS = ("/rosout", "/parameter_events", "/diagnostics")
+"""topics whose content is stamped or measured with the wall clock (log lines, parameter
+events, the nodes' rates and latencies): not results of the run"""
 
 WALL_KEYS = (
     "wall_time",
@@ -35,6 +45,8 @@ WALL_KEYS = (
     "seconds",
     "generated",
     "created",
+    "control_latency",
+    "bag",
 )
 """JSON keys that hold wall-clock measurements, not results of the run"""
 
@@ -53,49 +65,116 @@ def _mcap_file(path: Path) -> Path:
     return files[0]
 
 
-def bag_digest(path: Path) -> dict[str, tuple[str, Counter]]:
-    """``{topic: (message type, Counter of sha256 of each message's bytes)}``"""
+@dataclass
+class TopicDigest:
+    """One topic of a bag: its type, and each message's content as canonical CDR bytes."""
+
+    msgtype: str
+    stamped: dict[int, list[bytes]] = field(default_factory=dict)
+    """header (or /clock) stamp [ns] -> the messages of that stamp"""
+    unstamped: Counter = field(default_factory=Counter)
+
+
+def _stamp(msg: Any) -> int | None:
+    st = getattr(getattr(msg, "header", None), "stamp", None)
+    if st is None:
+        st = getattr(msg, "clock", None)  # rosgraph_msgs/Clock
+    return None if st is None else st.sec * 1_000_000_000 + st.nanosec
+
+
+_PID_SOURCE = re.compile(r"^(.*):[0-9]+$")
+
+
+def _normalized(msg: Any) -> Any:
+    """The message with a command's source tag ``frame_id = "<node>:<pid>"`` (how sim_node
+    tells a restarted node from the old one) made ``"<node>:PID"``: the process id is the
+    run's, not the message's."""
+    header = getattr(msg, "header", None)
+    if header is not None and (m := _PID_SOURCE.match(header.frame_id)):
+        return dataclasses.replace(
+            msg, header=dataclasses.replace(header, frame_id=f"{m.group(1)}:PID")
+        )
+    return msg
+
+
+def bag_digest(path: Path, ignore_topics: set[str]) -> dict[str, TopicDigest]:
+    """Every topic's messages, decoded and serialized again: the bytes a writer leaves in CDR
+    padding are not part of a message (rclpy leaves them uninitialized), its content is."""
     from mcap.reader import make_reader
 
-    out: dict[str, tuple[str, Counter]] = {}
+    from kite_gu import bag as kbag
+
+    store = kbag.jazzy_typestore()
+    out: dict[str, TopicDigest] = {}
     try:
         with open(_mcap_file(path), "rb") as fh:
             for schema, channel, message in make_reader(fh).iter_messages(log_time_order=False):
+                if channel.topic in ignore_topics:
+                    continue
                 name = schema.name if schema is not None else ""
-                entry = out.setdefault(channel.topic, (name, Counter()))
-                entry[1][hashlib.sha256(message.data).digest()] += 1
+                d = out.get(channel.topic)
+                if d is None:
+                    kbag.ensure_type(name, store)
+                    d = out[channel.topic] = TopicDigest(name)
+                msg = _normalized(store.deserialize_cdr(message.data, name))
+                canon = bytes(store.serialize_cdr(msg, name))
+                ns = _stamp(msg)
+                if ns is None:
+                    d.unstamped[canon] += 1
+                else:
+                    d.stamped.setdefault(ns, []).append(canon)
+    except Unreadable:
+        raise
     except Exception as exc:  # noqa: BLE001 (a broken file of any kind)
         raise Unreadable(f"{path}: cannot read the bag ({exc})") from exc
     return out
 
 
-def compare_bags(a: Path, b: Path, ignore_topics: set[str]) -> list[str]:
-    """The differences of two bags, one line each (empty when identical)."""
-    da, db = bag_digest(a), bag_digest(b)
+def _stamped_diffs(topic: str, a: dict[int, list[bytes]], b: dict[int, list[bytes]]) -> list[str]:
+    """Stamped messages compared up to the end both runs reached (a run goes on for a moment
+    after its last cycle, until its nodes are stopped)."""
+    if not a or not b:
+        return [] if not a and not b else [f"{topic}: stamped messages only in {'AB'[not a]}"]
+    end = min(max(a), max(b))
+    ka = {k for k in a if k <= end}
+    kb = {k for k in b if k <= end}
+    out = []
+    if ka != kb:
+        out.append(
+            f"{topic}: {len(ka - kb)} stamps only in A, {len(kb - ka)} only in B "
+            f"(up to t = {end / 1e9:.3f} s)"
+        )
+    differ = sorted(k for k in ka & kb if sorted(a[k]) != sorted(b[k]))
+    if differ:
+        out.append(
+            f"{topic}: {len(differ)} of {len(ka & kb)} stamps differ in content, the first at "
+            f"t = {differ[0] / 1e9:.3f} s"
+        )
+    return out
+
+
+def compare_bags(a: Path, b: Path, ignore_topics: set[str]) -> tuple[list[str], str]:
+    """The differences of two bags, one line each (empty when identical), and a summary."""
+    da, db = bag_digest(a, ignore_topics), bag_digest(b, ignore_topics)
     diffs = []
     for topic in sorted(set(da) | set(db)):
-        if topic in ignore_topics:
-            continue
         if topic not in da or topic not in db:
-            side = "B" if topic not in da else "A"
-            diffs.append(f"{topic}: only in {side}")
+            diffs.append(f"{topic}: only in {'B' if topic not in da else 'A'}")
             continue
-        (ta, ca), (tb, cb) = da[topic], db[topic]
-        if ta != tb:
-            diffs.append(f"{topic}: type {ta} against {tb}")
-        if ca != cb:
-            na, nb = sum(ca.values()), sum(cb.values())
-            only_a = sum((ca - cb).values())
-            only_b = sum((cb - ca).values())
+        ta, tb = da[topic], db[topic]
+        if ta.msgtype != tb.msgtype:
+            diffs.append(f"{topic}: type {ta.msgtype} against {tb.msgtype}")
+        diffs += _stamped_diffs(topic, ta.stamped, tb.stamped)
+        if ta.unstamped != tb.unstamped:
+            na, nb = sum(ta.unstamped.values()), sum(tb.unstamped.values())
+            only_a = sum((ta.unstamped - tb.unstamped).values())
+            only_b = sum((tb.unstamped - ta.unstamped).values())
             diffs.append(
-                f"{topic}: {na} against {nb} messages, {only_a} only in A, {only_b} only in B"
+                f"{topic}: {na} against {nb} unstamped messages, {only_a} only in A, "
+                f"{only_b} only in B"
             )
-    return diffs
-
-
-def bag_summary(a: Path) -> str:
-    d = bag_digest(a)
-    return f"{len(d)} topics, {sum(sum(c.values()) for _, c in d.values())} messages"
+    n = sum(sum(map(len, d.stamped.values())) + sum(d.unstamped.values()) for d in da.values())
+    return diffs, f"{len(da)} topics, {n} messages compared"
 
 
 # ------------------------------------------------------------------------------------- JSON
@@ -164,8 +243,8 @@ def compare(a: Path, b: Path, ignore_topics: set[str], ignore_keys: set[str]) ->
             continue
         pa, pb = ia[rel], ib[rel]
         if _is_bag(pa):
-            diffs = compare_bags(pa, pb, ignore_topics)
-            what = f"bag, {bag_summary(pa)}"
+            diffs, summary = compare_bags(pa, pb, ignore_topics)
+            what = f"bag, {summary}"
         elif pa.suffix == ".json":
             diffs = compare_json(pa, pb, ignore_keys)
             what = "JSON"
@@ -192,9 +271,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--ignore-topic",
         action="append",
-        default=[],
+        default=None,
         metavar="T",
-        help="a topic not to compare (repeatable)",
+        help=f"a topic not to compare (repeatable; default: {', '.join(WALL_TOPICS)})",
     )
     ap.add_argument(
         "--ignore-key",
@@ -206,7 +285,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     keys = set(WALL_KEYS if args.ignore_key is None else args.ignore_key)
     try:
-        return compare(args.a, args.b, set(args.ignore_topic), keys)
+        topics = set(WALL_TOPICS if args.ignore_topic is None else args.ignore_topic)
+        return compare(args.a, args.b, topics, keys)
     except Unreadable as exc:
         print(f"compare_runs: error: {exc}", file=sys.stderr)
         return 2

@@ -3,7 +3,7 @@
     python -m kite_gu.graph.full_cycle [SCENARIO OPTIONS] [--realtime] [--compression none|zstd]
         [--compose] [--max-sim-time S] [--out DIR]       (what scripts/full_cycle.sh runs)
 
-The steps, in order: options (:mod:`kite_gu.apps.full_cycle_args`), the run's directory with
+The steps, in order: options (:func:`parser`, :func:`resolve`), the run's directory with
 ``params.yaml``; the recorder, then the estimator, controller and reeling nodes (or one
 container of the three); wait until the graph is connected (:mod:`kite_gu.graph.topology`,
 both sides of discovery); sim_node, which waits for its subscribers and the command
@@ -15,6 +15,8 @@ reproduction, the soak run, the tests), with a progress callback instead of pars
 
 from __future__ import annotations
 
+import argparse
+import math
 import os
 import subprocess
 import sys
@@ -24,8 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from kite_gu import scenario
-from kite_gu.apps import full_cycle_args
 from kite_gu.core.errors import ConfigError
+from kite_gu.core.params import SystemParams, load_params, replace_path, to_mapping
 from kite_gu.graph import topology
 from kite_gu.graph.monitor import Monitor, ProcessFaults, Progress
 from kite_gu.graph.observe import NotConnected, Observer
@@ -35,6 +37,110 @@ CONNECT_TIMEOUT_S = 60.0
 CONTROL_NODES = ("estimator_node", "controller_node", "reeling_node")
 
 
+# ------------------------------------------------------------------------------ options
+DESCRIPTION = """\
+Fly full power cycles through the ROS 2 node graph, each node its own process, and record
+everything to a bag. No launch system: kite_gu.graph starts, watches and stops the processes.
+"""
+EPILOG = """\
+--fault injects a fault (repeatable; syntax and designed reactions in docs/faults.md), e.g.
+dropout:line_angles@60+5, gust@60+5=0.5, stuck:steering@70+3, kill:controller_node@60.
+
+Leaves DIR/bag/ (rosbag2, MCAP), DIR/metrics.json, DIR/params.yaml, DIR/process_faults.txt,
+DIR/logs/*.log. Exit code 0 only if every cycle completed within the safety bounds, 1 if not,
+2 on a bad option. Discovery is restricted to localhost and a fresh ROS_DOMAIN_ID is used, so
+parallel runs never see each other. The scenario options and their parameters are those of
+scripts/run.sh (kite_gu.scenario).
+"""
+
+
+def _positive_seconds(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds > 0, got {text!r}") from None
+    if not (v > 0.0 and math.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"expected seconds > 0, got {text!r}")
+    return v
+
+
+def parser() -> argparse.ArgumentParser:
+    """The parser of every option of ``scripts/full_cycle.sh``."""
+    ap = argparse.ArgumentParser(
+        prog="full_cycle.sh",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        allow_abbrev=False,  # exact option names, as the script's own parser had
+    )
+    # the script's: where --out goes by default (the repo's out/full_cycle)
+    ap.add_argument("--default-out", default="out/full_cycle", help=argparse.SUPPRESS)
+    scenario.add_arguments(ap, out_help="output directory (default: out/full_cycle of the repo)")
+    g = ap.add_argument_group("node graph")
+    g.add_argument(
+        "--realtime",
+        action="store_true",
+        help="sim_node in real time (sim.mode = realtime) instead of lockstep",
+    )
+    g.add_argument(
+        "--compression",
+        choices=("none", "zstd"),
+        default="none",
+        help="bag compression (default none)",
+    )
+    g.add_argument(
+        "--compose",
+        action="store_true",
+        help="estimator, controller and reeling in one process (a component container)",
+    )
+    g.add_argument(
+        "--max-sim-time",
+        type=_positive_seconds,
+        metavar="S",
+        help="stop the run after S seconds of sim time",
+    )
+    return ap
+
+
+def resolve(args: argparse.Namespace) -> tuple[scenario.Scenario, Path]:
+    """The validated scenario (``--realtime`` applied) and the output directory (not made).
+
+    Raises
+    ------
+    ConfigError
+        a bad value or combination, naming the option
+    """
+    sc = scenario.from_args(args)
+    params: SystemParams = sc.params
+    if args.realtime:
+        params = load_params(to_mapping(replace_path(params, "sim.mode", "realtime")))
+    if params.control.supervisor.cycles < 1:
+        raise ConfigError(
+            "control.supervisor.cycles = 0 (fly on forever) cannot be run by full_cycle.sh, "
+            "which ends when the cycles are done: give --cycles N (N >= 1)"
+        )
+    if args.compose and sc.process_faults:
+        raise ConfigError(
+            f"--compose: process faults ({sc.process_faults[0].text()}) need the nodes as "
+            "separate processes"
+        )
+    out = Path(args.out or args.default_out)
+    if (out / "bag").exists():
+        raise ConfigError(f"--out: {out / 'bag'} exists; choose another --out or remove it")
+    return scenario.Scenario(params, sc.process_faults), out
+
+
+def write_run(sc: scenario.Scenario, out: Path) -> Path:
+    """Make ``out/logs``; write ``out/params.yaml`` and ``out/process_faults.txt``. Returns
+    ``out`` as an absolute path."""
+    (out / "logs").mkdir(parents=True, exist_ok=True)
+    out = out.resolve()
+    (out / "process_faults.txt").write_text("".join(f.text() + "\n" for f in sc.process_faults))
+    (out / "params.yaml").write_text(scenario.params_yaml(sc.params, "scripts/full_cycle.sh"))
+    return out
+
+
+# ------------------------------------------------------------------------------ the run
 def _say(text: str) -> None:
     print(f"full_cycle: {text}", file=sys.stderr, flush=True)
 
@@ -119,7 +225,7 @@ def run(
     on_tick: Callable[[Graph], None] | None = None,
     env: dict | None = None,
 ) -> Result:
-    """Fly the scenario through the graph into ``out`` (made by full_cycle_args.write_run).
+    """Fly the scenario through the graph into ``out`` (made by :func:`write_run`).
 
     ``on_progress`` gets the monitor's progress at each phase change, ``on_tick`` the
     :class:`Graph` about every 0.1 s (e.g. to sample the processes' memory).
@@ -165,14 +271,14 @@ def run(
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = full_cycle_args.parser()
+    ap = parser()
     args = ap.parse_args(argv)
     try:
-        sc, out = full_cycle_args.resolve(args)
+        sc, out = resolve(args)
     except ConfigError as exc:
         print(f"{ap.prog}: error: {exc}", file=sys.stderr)
         return 2
-    out = full_cycle_args.write_run(sc, out)
+    out = write_run(sc, out)
     opts = Options(args.compression, args.compose, args.max_sim_time)
     try:
         with interrupt_on_signals():

@@ -19,7 +19,7 @@ import sys
 import time
 from pathlib import Path
 
-from kite_gu.apps import full_cycle_args, soak_report
+from kite_gu.apps import soak_report
 from kite_gu.core.errors import ConfigError
 from kite_gu.graph import full_cycle
 from kite_gu.graph.processes import Graph, Interrupted, interrupt_on_signals
@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--default-out", default="out/soak", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     out = Path(args.out or args.default_out)
-    fc = full_cycle_args.parser()
+    fc = full_cycle.parser()
     fargs = fc.parse_args(
         [
             "--cycles",
@@ -91,11 +91,11 @@ def main(argv: list[str] | None = None) -> int:
         ]
     )
     try:
-        sc, out = full_cycle_args.resolve(fargs)
+        sc, out = full_cycle.resolve(fargs)
     except ConfigError as exc:
         print(f"soak.sh: error: {exc}", file=sys.stderr)
         return 2
-    out = full_cycle_args.write_run(sc, out)
+    out = full_cycle.write_run(sc, out)
     opts = full_cycle.Options(fargs.compression, fargs.compose, fargs.max_sim_time)
     sampler = MemorySampler(out / "memory.csv")
     try:

@@ -35,7 +35,7 @@ PUBLISHES: dict[str, tuple[str, ...]] = {
         itf.DIAGNOSTICS,
     ),
     "reeling_node": (itf.MAIN_DRUM_CMD, itf.REELING_STATE, itf.DIAGNOSTICS),
-    "recorder_node": (),
+    "recorder_node": (itf.DIAGNOSTICS,),
 }
 """node -> the topics it publishes"""
 
@@ -44,7 +44,7 @@ SUBSCRIBES: dict[str, tuple[str, ...]] = {
     "estimator_node": (itf.LINE_ANGLES, itf.DRUMS, itf.WIND, itf.PHASE),
     "controller_node": (itf.ESTIMATE,),
     "reeling_node": (itf.DRUMS, itf.PHASE, itf.REEL_IN_SCALE, itf.REEL_IN_SPEED),
-    "recorder_node": tuple(sorted({t for ts in PUBLISHES.values() for t in ts})),
+    "recorder_node": tuple(sorted({t for n, ts in PUBLISHES.items() for t in ts})),
 }
 """node -> the topics it subscribes (the recorder: everything the graph publishes)"""
 

@@ -1,0 +1,181 @@
+"""kite_gu.graph.processes: the launcher's process handling, on plain Python children (no ROS):
+stop order, SIGKILL after the timeout, faults and restarts, logs, exit codes, cleanup on every
+exit path."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from kite_gu.graph import processes as gp
+
+# A child that logs "<name> up ARGS" and, on SIGTERM, "<name> TERM": it writes <name>.term, then
+# with "peer:OTHER" waits for OTHER.term (so it ends only if OTHER heard SIGTERM too, without a
+# stop that waits for it first), with "after:A,B" logs which of A.done, B.done exist; it writes
+# <name>.done and exits 0.
+CHILD = r"""
+import signal, sys, time
+from pathlib import Path
+name, mode = sys.argv[1], (sys.argv[2] if len(sys.argv) > 2 else "")
+d = Path.cwd()
+def term(*_):
+    print(f"{name} TERM", flush=True)
+    (d / f"{name}.term").touch()
+    if mode.startswith("peer:"):
+        while not (d / f"{mode[5:]}.term").exists():
+            time.sleep(0.01)
+    if mode.startswith("after:"):
+        done = [n for n in mode[6:].split(",") if (d / f"{n}.done").exists()]
+        print(f"{name} saw done {','.join(done)}", flush=True)
+    (d / f"{name}.done").touch()
+    sys.exit(0)
+signal.signal(signal.SIGTERM, term)
+print(f"{name} up {' '.join(sys.argv[2:])}", flush=True)
+while True:
+    time.sleep(0.05)
+"""
+STUBBORN = (
+    "import signal, time\nsignal.signal(signal.SIGTERM, signal.SIG_IGN)\n"
+    "print('up', flush=True)\ntime.sleep(60)\n"
+)
+
+
+def _child(g: gp.Graph, name: str, *args: str, **kw) -> gp.Process:
+    kw.setdefault("prefix", ["env", "-C", str(g.logs)])
+    p = g.start(name, [sys.executable, "-c", CHILD, name, *args], **kw)
+    _wait_log(g, name, "up")
+    return p
+
+
+def _wait_log(g: gp.Graph, name: str, text: str, timeout: float = 20.0) -> str:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        log = g[name].log.read_text()
+        if text in log:
+            return log
+        time.sleep(0.02)
+    raise AssertionError(f"{name} never logged {text!r}: {g[name].log.read_text()!r}")
+
+
+def _state_becomes(pid: int, state: str, timeout: float = 20.0) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        with open(f"/proc/{pid}/stat") as fh:
+            if fh.read().rsplit(")", 1)[1].split()[0] == state:
+                return True
+        time.sleep(0.01)
+    return False
+
+
+def test_stop_terminates_all_at_once_then_the_last_ones(tmp_path):
+    with gp.Graph(tmp_path) as g:
+        _child(g, "recorder", "after:a,b")
+        _child(g, "a", "peer:b")
+        _child(g, "b", "peer:a")
+        # a and b each end only once the other heard SIGTERM: a stop one at a time would
+        # run into the timeout and kill them (-9)
+        codes = g.stop(last=["recorder"], timeout=30)
+    assert codes == {"a": 0, "b": 0, "recorder": 0}
+    assert "recorder saw done a,b" in (tmp_path / "recorder.log").read_text()
+
+
+def test_a_process_ignoring_sigterm_is_killed_after_the_timeout(tmp_path):
+    said = []
+    with gp.Graph(tmp_path, say=said.append) as g:
+        g.start("stubborn", [sys.executable, "-c", STUBBORN])
+        _wait_log(g, "stubborn", "up")
+        codes = g.stop(timeout=0.5)
+    assert codes == {"stubborn": -signal.SIGKILL}
+    assert any("did not stop on SIGTERM" in s for s in said)
+    assert any("exited with code -9" in s and "stubborn.log" in s for s in said)
+
+
+def test_kill_restart_appends_to_the_log_with_extra_arguments(tmp_path):
+    with gp.Graph(tmp_path) as g:
+        p = _child(g, "ctl")
+        first = p.pid
+        assert g.kill("ctl") == first and not p.running()
+        assert g.exited() == {"ctl": -signal.SIGKILL}
+        g.restart("ctl", ["resume"])
+        log = _wait_log(g, "ctl", "ctl up resume")
+        assert p.pid != first and p.restarts == 1 and g.pids() == {"ctl": p.pid}
+        assert log.startswith("ctl up \n")  # the first start's line is kept
+        assert p.argv[-1] == "ctl"  # a second restart would not repeat "resume"
+        with pytest.raises(RuntimeError, match="still running"):
+            g.restart("ctl")
+    assert not p.running()
+
+
+def test_suspend_and_resume_and_stop_of_a_suspended_process(tmp_path):
+    with gp.Graph(tmp_path) as g:
+        p = _child(g, "n")
+        g.suspend("n")
+        assert p.stopped
+        assert _state_becomes(p.pid, "T")
+        g.resume("n")
+        assert not p.stopped
+        g.suspend("n")
+        assert g.stop() == {"n": 0}  # SIGCONT before SIGTERM: it hears it and exits cleanly
+
+
+def test_stop_of_one_group_leaves_the_others(tmp_path):
+    with gp.Graph(tmp_path) as g:
+        _child(g, "x", group="one")
+        _child(g, "y", group="two")
+        assert g.stop(group="one") == {"x": 0}
+        assert g["y"].running() and not g["x"].running()
+    assert not g["y"].running()
+
+
+def test_an_exception_in_the_block_stops_everything(tmp_path):
+    with pytest.raises(ZeroDivisionError), gp.Graph(tmp_path) as g:
+        p = _child(g, "n")
+        1 / 0  # noqa: B018
+    assert not p.running() and p.returncode == 0
+
+
+def test_a_name_starts_once_and_prefix_and_env_apply(tmp_path):
+    with gp.Graph(tmp_path, env={**os.environ, "KITE_T": "graph"}) as g:
+        g.start(
+            "e",
+            ["-c", "import os; print(os.environ['KITE_T'], os.environ['KITE_U'])"],
+            prefix=[sys.executable],
+            env={"KITE_U": "own"},
+        )
+        assert g.wait("e", timeout=20) == 0
+        assert g["e"].log.read_text().strip() == "graph own"
+        with pytest.raises(ValueError, match="started already"):
+            g.start("e", ["true"])
+
+
+def test_sigterm_to_the_launcher_stops_its_children(tmp_path):
+    """A launcher process (this module's CHILD under a Graph) ended by SIGTERM: its children
+    are gone too, by the ``with`` block's cleanup."""
+    code = f"""
+import sys, time
+from pathlib import Path
+from kite_gu.graph import processes as gp
+try:
+    with gp.interrupt_on_signals(), gp.Graph(Path({str(tmp_path)!r})) as g:
+        p = g.start("kid", [sys.executable, "-c", {CHILD!r}, "kid"])
+        print(p.pid, flush=True)
+        while True:
+            time.sleep(0.05)
+except gp.Interrupted as exc:
+    sys.exit(exc.exit_code)
+"""
+    launcher = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    kid = int(launcher.stdout.readline())
+    end = time.monotonic() + 20
+    while "kid up" not in (tmp_path / "kid.log").read_text() and time.monotonic() < end:
+        time.sleep(0.02)
+    launcher.send_signal(signal.SIGTERM)
+    assert launcher.wait(timeout=30) == 128 + signal.SIGTERM
+    assert "kid TERM" in (tmp_path / "kid.log").read_text()
+    with pytest.raises(ProcessLookupError):
+        os.kill(kid, 0)

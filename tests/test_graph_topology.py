@@ -1,0 +1,62 @@
+"""The launcher's topology table (kite_gu.graph.topology) against the endpoints the running
+nodes really create: the one definition the graph is waited on must not drift from the nodes."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from kite_gu.graph import topology
+from kite_gu.graph.full_cycle import isolated_env
+from kite_gu.graph.observe import Observer
+from kite_gu.graph.processes import Graph
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+
+INFRA = {"/rosout", "/parameter_events", "/clock"}
+"""what every node has (/clock: the nodes on sim time; it is not part of the wiring)"""
+
+
+def _endpoints(obs: Observer, name: str) -> tuple[set[str], set[str]]:
+    n = obs.node
+    pubs = {t for t, _ in n.get_publisher_names_and_types_by_node(name, "/")} - INFRA
+    subs = {t for t, _ in n.get_subscriber_names_and_types_by_node(name, "/")} - INFRA
+    return pubs, subs
+
+
+def test_the_tables_are_what_the_nodes_create(tmp_path):
+    env = isolated_env()
+    nodes = ("recorder_node", "estimator_node", "controller_node", "reeling_node", "sim_node")
+    with Graph(tmp_path / "logs", env=env) as g, Observer("topology_test") as obs:
+        g.start_node("recorder_node", ["-p", f"output:={tmp_path / 'bag'}"])
+        for n in nodes[1:4]:
+            g.start_node(n, ["-p", "use_sim_time:=true"])
+        g.start_node("sim_node", ["-p", "sim.startup_subscribers:=3"])
+        obs.wait_connected(nodes, timeout=60.0)
+        # the recorder subscribes a topic once it sees its publisher: give it the sim's too
+        want = set(topology.SUBSCRIBES["recorder_node"]) - INFRA
+        end = time.monotonic() + 30.0
+        while _endpoints(obs, "recorder_node")[1] < want and time.monotonic() < end:
+            time.sleep(0.1)
+        for n in nodes:
+            pubs, subs = _endpoints(obs, n)
+            assert pubs == set(topology.PUBLISHES[n]) - INFRA, n
+            assert subs == set(topology.SUBSCRIBES[n]) - INFRA, n
+        assert {n: g[n].running() for n in nodes} == dict.fromkeys(nodes, True)
+        codes = g.stop(last=["recorder_node"])
+    assert set(codes.values()) <= {0, -15}, codes
+
+
+def test_links_count_both_sides():
+    links = topology.links(["recorder_node", "controller_node", "estimator_node"])
+    assert links["/estimator/estimate"] == (1, 2)  # estimator -> controller, recorder
+    assert links["/controller/phase"] == (1, 2)  # controller -> estimator, recorder
+    assert links["/diagnostics"] == (3, 1)  # the recorder reports its own state too
+    assert "/gu/line_angles" not in links  # no sim: nobody publishes it
+    only = topology.links(
+        ["recorder_node", "controller_node"], subscribes={"recorder_node": ["/gu/steering_cmd"]}
+    )
+    assert only == {"/gu/steering_cmd": (1, 1)}
+    with pytest.raises(KeyError):
+        topology.links(["no_such_node"])
