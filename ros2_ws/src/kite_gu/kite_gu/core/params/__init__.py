@@ -20,8 +20,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, TypeVar
 
-from . import laws
-from .errors import ConfigError
+from .. import laws
+from ..errors import ConfigError
 
 T = TypeVar("T")
 
