@@ -20,6 +20,22 @@ from typing import Any
 
 from .. import laws
 from ..errors import ConfigError
+from .faults import (  # noqa: F401 (re-exported)
+    FAULT_KINDS,
+    FAULT_TARGETS,
+    DirectionChange,
+    FaultSpec,
+    Gust,
+)
+from .plant import (  # noqa: F401 (re-exported)
+    ActuatorParams,
+    EnvironmentParams,
+    InitialState,
+    MainDrumParams,
+    SteeringDrumParams,
+    TetherParams,
+    WingParams,
+)
 from .schema import (  # noqa: F401 (re-exported: kite_gu.core.params.validate, ...)
     choice,
     cross_rule,
@@ -33,455 +49,21 @@ from .schema import (  # noqa: F401 (re-exported: kite_gu.core.params.validate, 
     validate,
 )
 from .schema import describe as _describe
-
-PAPER_SYS = "paper, tab:system_params"
-PAPER_CTRL = "paper, tab:control_params_Ctrl"
-
+from .sensors import (  # noqa: F401 (re-exported)
+    AnemometerParams,
+    EncoderParams,
+    LineAngleSensorParams,
+    LoadCellParams,
+    SensorParams,
+)
+from .sim import SimParams
+from .sources import PAPER_CTRL, PAPER_SYS
+from .sources import TUNED as _TUNED
+from .wind import WindParams
 
 # --------------------------------------------------------------------------------------------
 # Records
 # --------------------------------------------------------------------------------------------
-
-# Aerodynamic table of a 9 m^2 surf kite (public simulator data of the reference group; C_L
-# there is already scaled by 0.8), see ../shared/notes/physics-and-control.md.
-_AERO_ALPHA_DEG = (-8.5, 0.0, 6.0, 10.0, 14.0, 16.0, 18.0, 20.0)
-_AERO_CL = (-0.118, 0.266, 0.522, 0.670, 0.792, 0.842, 0.867, 0.826)
-_AERO_CD = (0.010, 0.013, 0.048, 0.083, 0.128, 0.154, 0.181, 0.218)
-_AERO_SRC = "9 m^2 surf kite, public simulator data of the reference group (C_L scaled by 0.8)"
-
-
-@record
-class WingParams:
-    area: float = param(9.0, "m^2", "effective wing area A", 0.0, lo_open=True, source=PAPER_SYS)
-    span: float = param(2.7, "m", "wing span d_s", 0.0, lo_open=True, source=PAPER_SYS)
-    mass: float = param(2.45, "kg", "wing mass m", 0.0, lo_open=True, source=PAPER_SYS)
-    base_pitch: float = param(
-        math.radians(-0.5),
-        "rad",
-        "base pitch alpha_0: angle of attack = alpha_0 + Delta_alpha (-0.5 deg); the paper's "
-        "second experiment flew with it 'slightly increased' (+1.0 deg: E_eq fitted 3.2)",
-        math.radians(-10.0),
-        math.radians(20.0),
-        source="calibrated: the paper's fit of eqn:CWTFmodel on this wing's traction data gives "
-        "C_L 0.81 and E_eq 3.67 (the first experiment's 0.8 and 3.7; docs/model.md)",
-    )
-    parasitic_drag: float = param(
-        0.04,
-        "-",
-        "drag coefficient added to the table's C_D (bridle, tubes, surface)",
-        0.0,
-        1.0,
-        source="calibrated with base_pitch (docs/model.md): the table's C_D alone (0.013 at "
-        "0 deg) is a sailplane's, not a surf kite's",
-    )
-    aero_alpha: tuple[float, ...] = param(
-        tuple(math.radians(a) for a in _AERO_ALPHA_DEG),
-        "rad",
-        "angle-of-attack breakpoints of the aerodynamic table (strictly increasing)",
-        source=_AERO_SRC,
-    )
-    aero_cl: tuple[float, ...] = param(
-        _AERO_CL, "-", "lift coefficient C_L at aero_alpha", source=_AERO_SRC
-    )
-    aero_cd: tuple[float, ...] = param(
-        _AERO_CD, "-", "wing drag coefficient C_D at aero_alpha", 0.0, source=_AERO_SRC
-    )
-
-
-@record
-class TetherParams:
-    n_lines: int = param(
-        3,
-        "-",
-        "number of lines (main + two steering lines)",
-        1,
-        3,
-        source="paper, sec:SystemDescription",
-    )
-    diameter: float = param(0.003, "m", "line diameter d_t", 0.0, lo_open=True, source=PAPER_SYS)
-    density: float = param(970.0, "kg/m^3", "line material density rho_t", 0.0, source=PAPER_SYS)
-    drag_coefficient: float = param(
-        1.2,
-        "-",
-        "line drag coefficient C_D,l (lumped into C_D,eq)",
-        0.0,
-        3.0,
-        source="chosen in the usual 1.0-1.2 range of the reference group's models",
-    )
-    inertia_mass_fraction: float = param(
-        1.0 / 3.0,
-        "-",
-        "share of the line mass added to the inertia of the point mass",
-        0.0,
-        1.0,
-        source="straight rigid line rotating about the GU: kinetic energy m_t v^2/6",
-    )
-    gravity_mass_fraction: float = param(
-        0.5,
-        "-",
-        "share of the line mass added to the gravity force on the point mass",
-        0.0,
-        1.0,
-        source="uniform straight line: its weight acts at half the line length",
-    )
-
-
-@record
-class EnvironmentParams:
-    air_density: float = param(
-        1.2, "kg/m^3", "air density rho", 0.0, lo_open=True, source=PAPER_SYS
-    )
-    gravity: float = param(
-        9.81, "m/s^2", "gravitational acceleration g", 0.0, 20.0, source="standard"
-    )
-
-
-@record
-class ActuatorParams:
-    omega_cl: float = param(
-        78.0,
-        "rad/s",
-        "actuation loop natural frequency omega_cl",
-        0.0,
-        lo_open=True,
-        source=PAPER_CTRL,
-    )
-    zeta_cl: float = param(
-        0.7, "-", "actuation loop damping zeta_cl", 0.0, lo_open=True, source=PAPER_CTRL
-    )
-    k_delta: float = param(
-        1.0,
-        "-",
-        "mechanical actuation ratio K_delta (delta = K_delta delta_m)",
-        0.0,
-        lo_open=True,
-        source=PAPER_CTRL,
-    )
-    delta_max: float = param(
-        1.0,
-        "m",
-        "steering position limit |delta_m|",
-        0.0,
-        lo_open=True,
-        source="chosen: the public simulator saturates the line "
-        "difference at 1 m; must stay below the span",
-    )
-    delta_rate_max: float = param(
-        3.0,
-        "m/s",
-        "steering rate limit |d delta_m / dt|",
-        0.0,
-        lo_open=True,
-        source="chosen (not given by the paper)",
-    )
-
-
-@record
-class MainDrumParams:
-    radius: float = param(
-        0.16,
-        "m",
-        "main drum radius r_d",
-        0.0,
-        lo_open=True,
-        source="20 kW ground station of another group (notes)",
-    )
-    inertia: float = param(
-        0.2,
-        "kg m^2",
-        "inertia J of drum, gear and generator at the drum",
-        0.0,
-        lo_open=True,
-        source="20 kW ground station of another group",
-    )
-    torque_max: float = param(
-        480.0,
-        "N m",
-        "motor torque limit |T_m| (3 kN of line force)",
-        0.0,
-        lo_open=True,
-        source="chosen for the 10 kW generator",
-    )
-    power_max: float = param(
-        10_000.0,
-        "W",
-        "motor power limit |T_m omega|",
-        0.0,
-        lo_open=True,
-        source="paper, sec:SystemDescription (10 kW)",
-    )
-    friction: float = param(
-        0.0, "N m s/rad", "viscous friction of the drum axis", 0.0, source="neglected by default"
-    )
-
-
-@record
-class SteeringDrumParams:
-    radius: float = param(0.1, "m", "steering drum radius", 0.0, lo_open=True, source="chosen")
-    power_max: float = param(
-        5_000.0,
-        "W",
-        "power limit |torque omega| of each steering motor",
-        0.0,
-        lo_open=True,
-        source="paper, sec:SystemDescription (5 kW)",
-    )
-    torque_max: float = param(
-        100.0,
-        "N m",
-        "torque limit of each steering motor (1 kN of line tension at the default radius)",
-        0.0,
-        lo_open=True,
-        source="chosen: 5 kW at a rated speed of 50 rad/s (5 m/s of line at 0.1 m, above the "
-        "paper's 2.5 m/s reel-in plus half the 3 m/s steering rate) (docs/model.md)",
-    )
-    tension_fraction: float = param(
-        0.0,
-        "-",
-        "share of the line force carried by each steering line (loads the steering motors; "
-        "the main drum still takes the whole force)",
-        0.0,
-        0.3,
-        hi_open=True,
-        source="the point-mass model puts the whole force on the main line",
-    )
-
-
-@record
-class Gust:
-    t_start: float = param(0.0, "s", "gust start time", 0.0)
-    duration: float = param(5.0, "s", "time at full amplitude", 0.0)
-    rise_time: float = param(1.0, "s", "1-cos ramp time up and down", 0.0)
-    speed_gain: float = param(
-        0.5, "-", "relative speed change at full amplitude (+0.5 = +50 %)", -1.0, 5.0
-    )
-    direction_change: float = param(
-        0.0, "rad", "direction change during the gust", -math.pi, math.pi
-    )
-
-
-@record
-class DirectionChange:
-    t_start: float = param(0.0, "s", "time the change starts", 0.0)
-    ramp_time: float = param(0.0, "s", "linear ramp duration (0: a step)", 0.0)
-    change: float = param(0.0, "rad", "lasting change of the wind direction", -math.pi, math.pi)
-
-
-@record
-class WindParams:
-    speed: float = param(
-        5.0,
-        "m/s",
-        "mean wind speed W0 at the reference height",
-        0.0,
-        40.0,
-        source="paper, sec:results (W0 = 5 m/s)",
-    )
-    direction: float = param(
-        0.0,
-        "rad",
-        "wind direction phi_W at the reference height (the "
-        "direction the wind blows towards, from e_x)",
-        -math.pi,
-        math.pi,
-        source="paper convention, eqn:L_W",
-    )
-    reference_height: float = param(
-        5.0,
-        "m",
-        "height at which speed and direction are given",
-        0.1,
-        1000.0,
-        source="anemometer height of the prototype",
-    )
-    shear_exponent: float = param(
-        0.0,
-        "-",
-        "power-law shear W(z) = W0 (z/z_ref)^a (0: the paper's uniform wind)",
-        0.0,
-        1.0,
-        source="paper, eqn:L_W",
-    )
-    min_height: float = param(
-        0.5, "m", "heights below this use the wind at this height", 0.01, 100.0
-    )
-    veer: float = param(
-        0.0, "rad/m", "direction change with height above the reference", -0.05, 0.05
-    )
-    turbulence_intensity: float = param(
-        0.0, "-", "std of each relative turbulence component", 0.0, 1.0
-    )
-    turbulence_time_constant: float = param(
-        4.0, "s", "correlation time of the turbulence (first-order Gauss-Markov)", 0.0, lo_open=True
-    )
-    vertical_turbulence_ratio: float = param(
-        0.5, "-", "vertical/longitudinal turbulence std", 0.0, 2.0
-    )
-    gusts: tuple[Gust, ...] = seq(Gust, "gust events")
-    direction_changes: tuple[DirectionChange, ...] = seq(DirectionChange, "direction changes")
-
-
-@record
-class LineAngleSensorParams:
-    noise_std: float = param(0.0035, "rad", "white noise std on phi and theta (0.2 deg)", 0.0)
-    bias_phi: float = param(0.0, "rad", "constant bias on phi", -0.5, 0.5)
-    bias_theta: float = param(0.0, "rad", "constant bias on theta", -0.5, 0.5)
-    rate_hz: float = param(100.0, "Hz", "sample rate", 0.0, 10_000.0, lo_open=True)
-
-
-@record
-class EncoderParams:
-    length_noise_std: float = param(0.002, "m", "white noise std on each line length", 0.0)
-    speed_noise_std: float = param(0.02, "m/s", "white noise std on each line speed", 0.0)
-    length_bias: float = param(0.0, "m", "constant bias on each line length", -10.0, 10.0)
-    rate_hz: float = param(100.0, "Hz", "sample rate", 0.0, 10_000.0, lo_open=True)
-
-
-@record
-class LoadCellParams:
-    noise_std: float = param(5.0, "N", "white noise std on the main line force", 0.0)
-    bias: float = param(0.0, "N", "constant bias", -1000.0, 1000.0)
-    rate_hz: float = param(100.0, "Hz", "sample rate", 0.0, 10_000.0, lo_open=True)
-
-
-@record
-class AnemometerParams:
-    height: float = param(
-        5.0, "m", "mounting height", 0.1, 100.0, source="paper, fig:GS1_front (about 5 m)"
-    )
-    speed_noise_std: float = param(0.1, "m/s", "white noise std on the speed", 0.0)
-    direction_noise_std: float = param(0.03, "rad", "white noise std on the direction", 0.0)
-    speed_bias: float = param(0.0, "m/s", "constant speed bias", -10.0, 10.0)
-    direction_bias: float = param(0.0, "rad", "constant direction bias", -math.pi, math.pi)
-    rate_hz: float = param(10.0, "Hz", "sample rate", 0.0, 1000.0, lo_open=True)
-
-
-@record
-class SensorParams:
-    line_angle: LineAngleSensorParams = sub(LineAngleSensorParams)
-    encoders: EncoderParams = sub(EncoderParams)
-    load_cell: LoadCellParams = sub(LoadCellParams)
-    anemometer: AnemometerParams = sub(AnemometerParams)
-
-
-@record
-class InitialState:
-    theta: float = param(0.5, "rad", "elevation", 0.0, math.pi / 2, lo_open=True, hi_open=True)
-    phi: float = param(0.0, "rad", "azimuth", -math.pi, math.pi)
-    r: float = param(50.0, "m", "tether length (line released)", 1.0, 1000.0)
-    theta_dot: float = param(0.0, "rad/s", "elevation rate", -10.0, 10.0)
-    phi_dot: float = param(0.0, "rad/s", "azimuth rate", -10.0, 10.0)
-    r_dot: float = param(0.0, "m/s", "reel-out speed", -20.0, 20.0)
-    delta: float = param(0.0, "m", "initial steering position delta_m", -5.0, 5.0)
-
-
-#: Fault kinds sim_node injects (docs/faults.md); wind events are gusts/direction changes.
-FAULT_KINDS = ("dropout", "nan", "inf", "stuck", "spike", "bias", "saturate", "limit")
-#: What a fault acts on: a sensor stream, one field of it, or an actuator.
-FAULT_TARGETS = (
-    "line_angles",
-    "line_angles.azimuth",
-    "line_angles.elevation",
-    "drums",
-    "drums.length",
-    "drums.speed",
-    "load_cell",
-    "anemometer",
-    "anemometer.speed",
-    "anemometer.direction",
-    "steering",
-    "main_drum",
-)
-
-
-@record
-class FaultSpec:
-    """One injected fault (docs/faults.md): ``kind`` acting on ``target`` from ``start`` for
-    ``duration`` seconds of sim time, with ``value`` where the kind needs one."""
-
-    kind: str = choice("dropout", FAULT_KINDS, "what goes wrong")
-    target: str = choice("line_angles", FAULT_TARGETS, "the sensor stream (or field) or actuator")
-    start: float = param(0.0, "s", "sim time the fault begins", 0.0)
-    duration: float = param(
-        1.0, "s", "how long it lasts (1e9: to the end); a spike hits at least one sample", 0.0
-    )
-    value: float = param(
-        0.0,
-        "-",
-        "spike/bias: offset added (SI unit of the field); saturate: sign of the stop (+1/-1); "
-        "limit: torque bound [N m]",
-    )
-
-
-@record
-class SimParams:
-    step: float = param(
-        0.002,
-        "s",
-        "fixed integration step (RK4)",
-        1e-5,
-        0.05,
-        source="chosen: |lambda| h < 0.4 for the fastest modes (docs/model.md)",
-    )
-    seed: int = param(0, "-", "seed of turbulence and sensor noise", 0, 2**32 - 1)
-    min_tether_length: float = param(2.0, "m", "the run ends below this line length", 0.1)
-    max_elevation: float = param(
-        1.50,
-        "rad",
-        "the run ends above this elevation (the spherical coordinates are singular at the zenith)",
-        0.5,
-        math.pi / 2,
-        hi_open=True,
-    )
-    mode: str = choice(
-        "lockstep",
-        ("lockstep", "realtime"),
-        "sim_node time: lockstep (wait for the commands of each step) or real time",
-    )
-    lockstep_deadline: float = param(
-        1.0,
-        "s",
-        "wall-clock wait for the commands of a step before going on with the last ones",
-        0.0,
-        lo_open=True,
-        source="chosen: far above the 0.3 ms round trip, below a stuck node's patience",
-    )
-    realtime_factor: float = param(
-        1.0, "-", "real-time mode: sim seconds per wall second", 0.01, 100.0
-    )
-    startup_timeout: float = param(
-        20.0,
-        "s",
-        "sim_node waits this long (wall) for its command publishers before starting anyway",
-        0.0,
-        source="discovery can take about 3 s (docs/interfaces.md)",
-    )
-    startup_subscribers: int = param(
-        0,
-        "-",
-        "sim_node waits (up to startup_timeout) until /gu/drums has this many subscribers "
-        "(e.g. estimator, reeling and recorder) and, if > 0, every topic it publishes has one, "
-        "so nothing is lost at the start",
-        0,
-    )
-    duration: float = param(
-        0.0, "s", "sim time after which sim_node stops stepping (0: no limit)", 0.0
-    )
-    command_source_timeout: float = param(
-        1.0,
-        "s",
-        "sim_node follows one command source (header.frame_id) per command topic; another "
-        "source takes over only after the current one was silent this long (wall)",
-        0.0,
-        lo_open=True,
-        source="chosen: as sim.lockstep_deadline; a restarted controller takes over, a second "
-        "publisher beside a live one is ignored",
-    )
-    initial: InitialState = sub(InitialState)
-    faults: tuple[FaultSpec, ...] = seq(FaultSpec, "injected sensor and actuator faults")
-
-
-_TUNED = "chosen in this model (docs/control.md)"
 
 
 @record
@@ -1369,17 +951,6 @@ class SystemParams:
 # --------------------------------------------------------------------------------------------
 
 
-def _wing_rules(w: WingParams, path: str) -> None:
-    n = len(w.aero_alpha)
-    if len(w.aero_cl) != n or len(w.aero_cd) != n or n < 2:
-        raise ConfigError(
-            f"{path}aero_alpha/aero_cl/aero_cd: need equal lengths >= 2, got "
-            f"{n}, {len(w.aero_cl)}, {len(w.aero_cd)}"
-        )
-    if any(b <= a for a, b in zip(w.aero_alpha, w.aero_alpha[1:], strict=False)):
-        raise ConfigError(f"{path}aero_alpha: must be strictly increasing, got {w.aero_alpha}")
-
-
 def _retraction_rules(c: RetractionParams, path: str) -> None:
     if len(c.k_sf) != 2:
         raise ConfigError(f"{path}k_sf: expected two gains [k1, k2], got {c.k_sf}")
@@ -1399,24 +970,6 @@ def _retraction_rules(c: RetractionParams, path: str) -> None:
             f"{path}gamma_min/gamma_max: need gamma_min < pi/2 < gamma_max, got "
             f"[{c.gamma_min}, {c.gamma_max}] (reversed or not around the border)"
         )
-
-
-_SENSOR_FAULTS = ("dropout", "nan", "inf", "stuck", "spike", "bias")
-_ACTUATOR_FAULTS = {"steering": ("stuck", "saturate"), "main_drum": ("limit",)}
-
-
-def _fault_rules(f: FaultSpec, path: str) -> None:
-    allowed = _ACTUATOR_FAULTS.get(f.target, _SENSOR_FAULTS)
-    if f.kind not in allowed:
-        raise ConfigError(
-            f"{path}kind: {f.kind!r} does not apply to {f.target!r} (allowed: {', '.join(allowed)})"
-        )
-    if f.kind in ("dropout", "stuck") and "." in f.target:
-        raise ConfigError(f"{path}target: {f.kind} acts on a whole stream, not {f.target!r}")
-    if f.kind == "saturate" and f.value not in (1.0, -1.0):
-        raise ConfigError(f"{path}value: saturate needs +1 or -1 (the stop), got {f.value!r}")
-    if f.kind == "limit" and not f.value > 0.0:
-        raise ConfigError(f"{path}value: limit needs a torque bound > 0 N m, got {f.value!r}")
 
 
 def _transition_rules(c: TransitionParams, path: str) -> None:
@@ -1477,8 +1030,6 @@ def _system_rules(s: SystemParams, path: str) -> None:
 
 
 # Run by validate() after the field checks of each record of that type.
-cross_rule(FaultSpec)(_fault_rules)
-cross_rule(WingParams)(_wing_rules)
 cross_rule(RetractionParams)(_retraction_rules)
 cross_rule(TransitionParams)(_transition_rules)
 cross_rule(SupervisorParams)(_supervisor_rules)
