@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 from .errors import ConfigError
 from .params import DirectionChange, FaultSpec, Gust, SystemParams
+from .params.faults import ACTUATOR_FAULTS, LASTING_FAULTS, STREAM_FIELDS, VALUE_FAULTS
 from .sensors import Measurements
 
 #: Nodes a process fault may name: any may be stopped; the controllers may be killed and
@@ -120,10 +121,10 @@ def parse_fault(spec: str) -> Fault:
         return ProcessFault(kind, target, start, duration)
     if not target:
         raise ConfigError(f"fault {spec!r}: {kind} needs a target (KIND:TARGET@START)")
-    lasting = kind in ("bias", "limit")
+    lasting = kind in LASTING_FAULTS
     default_d = FOREVER if lasting else SPIKE_DURATION if kind == "spike" else 1.0
     duration = _number(m["duration"], "DURATION", spec, default_d)
-    needs_value = kind in ("spike", "bias", "saturate", "limit")
+    needs_value = kind in VALUE_FAULTS
     if not needs_value and m["value"] is not None:
         raise ConfigError(f"fault {spec!r}: {kind} takes no =VALUE")
     value = _number(m["value"], "VALUE", spec) if needs_value else 0.0
@@ -141,7 +142,7 @@ def fault_text(f: Fault) -> str:
         return f"gust@{f.t_start:g}+{f.duration:g}={f.speed_gain:g}"
     if isinstance(f, DirectionChange):
         return f"wind_shift@{f.t_start:g}+{f.ramp_time:g}={f.change:g}"
-    value = f"={f.value:g}" if f.kind in ("spike", "bias", "saturate", "limit") else ""
+    value = f"={f.value:g}" if f.kind in VALUE_FAULTS else ""
     return f"{f.kind}:{f.target}@{f.start:g}+{f.duration:g}{value}"
 
 
@@ -168,14 +169,6 @@ def with_faults(params: SystemParams, specs: list[str]) -> tuple[SystemParams, l
 
 
 # --------------------------------------------------------------------------------- injection
-_STREAM_FIELDS = {
-    "line_angles": {"azimuth": "phi", "elevation": "theta"},
-    "drums": {"length": "lengths", "speed": "speeds"},
-    "load_cell": {"force": "force"},
-    "anemometer": {"speed": "speed", "direction": "direction"},
-}
-
-
 def _shift(value, add: float):
     if isinstance(value, tuple):
         return tuple(v + add for v in value)
@@ -198,7 +191,7 @@ class FaultInjector:
         self.faults = tuple(faults)
         self._texts = [fault_text(f) for f in self.faults]  # sim_node asks every step
         self.delta_max = delta_max
-        self._sensor = [f for f in self.faults if f.target not in ("steering", "main_drum")]
+        self._sensor = [f for f in self.faults if f.target not in ACTUATOR_FAULTS]
         self._steering = [f for f in self.faults if f.target == "steering"]
         self._drum = [f for f in self.faults if f.target == "main_drum"]
         self._last: dict[str, object] = {}  # last sample per stream before any fault
@@ -223,12 +216,8 @@ class FaultInjector:
         if not self._sensor:
             return meas
         out = {}
-        for stream, sample in (
-            ("line_angles", meas.line_angles),
-            ("drums", meas.drums),
-            ("load_cell", meas.load_cell),
-            ("anemometer", meas.anemometer),
-        ):
+        for stream in STREAM_FIELDS:
+            sample = getattr(meas, stream)
             out[stream] = None if sample is None else self._sample(stream, sample)
         return Measurements(**out)
 
@@ -251,7 +240,7 @@ class FaultInjector:
                 held = self._held.setdefault(i, self._last.get(stream, raw))
                 s = dataclasses.replace(held, stamp=t)
                 continue
-            fields = [_STREAM_FIELDS[stream][field]] if field else _STREAM_FIELDS[stream].values()
+            fields = [STREAM_FIELDS[stream][field]] if field else STREAM_FIELDS[stream].values()
             change = {}
             for attr in fields:
                 v = getattr(s, attr)

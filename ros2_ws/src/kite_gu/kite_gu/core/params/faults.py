@@ -30,23 +30,42 @@ class DirectionChange:
     change: float = param(0.0, "rad", "lasting change of the wind direction", -math.pi, math.pi)
 
 
+# The names of the fault syntax (docs/faults.md), defined here once: FaultSpec checks them,
+# kite_gu.core.faults parses and injects with them.
+
+#: The sensor streams a fault may act on (the fields of sensors.Measurements), each with the
+#: fields a target ``stream.field`` names and the sample attribute each field is. A stream of
+#: one field (the load cell's force) is named whole only.
+STREAM_FIELDS: dict[str, dict[str, str]] = {
+    "line_angles": {"azimuth": "phi", "elevation": "theta"},
+    "drums": {"length": "lengths", "speed": "speeds"},
+    "load_cell": {"force": "force"},
+    "anemometer": {"speed": "speed", "direction": "direction"},
+}
+#: Kinds of a fault of a sensor stream (or of one field of it).
+SENSOR_FAULTS = ("dropout", "nan", "inf", "stuck", "spike", "bias")
+#: The actuators a fault may act on, each with the kinds that apply to it.
+ACTUATOR_FAULTS: dict[str, tuple[str, ...]] = {
+    "steering": ("stuck", "saturate"),
+    "main_drum": ("limit",),
+}
+#: Kinds that act on a whole stream, not on one field of it.
+WHOLE_STREAM_FAULTS = ("dropout", "stuck")
+#: Kinds that take a VALUE (:attr:`FaultSpec.value`).
+VALUE_FAULTS = ("spike", "bias", "saturate", "limit")
+#: Kinds that last to the end of the run when no DURATION is given.
+LASTING_FAULTS = ("bias", "limit")
+
 #: Fault kinds sim_node injects (docs/faults.md); wind events are gusts/direction changes.
-FAULT_KINDS = ("dropout", "nan", "inf", "stuck", "spike", "bias", "saturate", "limit")
-#: What a fault acts on: a sensor stream, one field of it, or an actuator.
-FAULT_TARGETS = (
-    "line_angles",
-    "line_angles.azimuth",
-    "line_angles.elevation",
-    "drums",
-    "drums.length",
-    "drums.speed",
-    "load_cell",
-    "anemometer",
-    "anemometer.speed",
-    "anemometer.direction",
-    "steering",
-    "main_drum",
+FAULT_KINDS = tuple(
+    dict.fromkeys(SENSOR_FAULTS + tuple(k for kinds in ACTUATOR_FAULTS.values() for k in kinds))
 )
+#: What a fault acts on: a sensor stream, one field of it, or an actuator.
+FAULT_TARGETS = tuple(
+    target
+    for stream, names in STREAM_FIELDS.items()
+    for target in (stream, *(f"{stream}.{name}" for name in names if len(names) > 1))
+) + tuple(ACTUATOR_FAULTS)
 
 
 @record
@@ -68,18 +87,14 @@ class FaultSpec:
     )
 
 
-_SENSOR_FAULTS = ("dropout", "nan", "inf", "stuck", "spike", "bias")
-_ACTUATOR_FAULTS = {"steering": ("stuck", "saturate"), "main_drum": ("limit",)}
-
-
 @cross_rule(FaultSpec)
 def _fault_rules(f: FaultSpec, path: str) -> None:
-    allowed = _ACTUATOR_FAULTS.get(f.target, _SENSOR_FAULTS)
+    allowed = ACTUATOR_FAULTS.get(f.target, SENSOR_FAULTS)
     if f.kind not in allowed:
         raise ConfigError(
             f"{path}kind: {f.kind!r} does not apply to {f.target!r} (allowed: {', '.join(allowed)})"
         )
-    if f.kind in ("dropout", "stuck") and "." in f.target:
+    if f.kind in WHOLE_STREAM_FAULTS and "." in f.target:
         raise ConfigError(f"{path}target: {f.kind} acts on a whole stream, not {f.target!r}")
     if f.kind == "saturate" and f.value not in (1.0, -1.0):
         raise ConfigError(f"{path}value: saturate needs +1 or -1 (the stop), got {f.value!r}")
