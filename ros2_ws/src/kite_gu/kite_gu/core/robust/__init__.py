@@ -129,8 +129,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import matrix_balance
 
-from . import design, laws
-from .params import (
+from .. import design, laws
+from ..params import (
     PAPER_CTRL,
     PAPER_SYS,
     ActuatorParams,
@@ -915,7 +915,7 @@ def scheduled_reel_in_speed(
     wind (``table``: :class:`~kite_gu.core.reel_limit.ReelInTable`); ``"fixed"``: ``requested``.
     NaN where the table has no value (the supervisor then holds its last speed).
     """
-    from .reel_limit import scheduled_speed
+    from ..reel_limit import scheduled_speed
 
     reel = params.control.reeling
     if reel.reel_in_schedule != "wind":
@@ -1083,9 +1083,9 @@ def _point(
     plant: SystemParams, masses, params: SystemParams, theta: float, r: float, v: float, w: float
 ) -> BoxPoint:
     """Measure one static position (raises ``NoEquilibrium`` where there is none)."""
-    from . import model as m
-    from .equilibrium import _Problem, steering_for_elevation
-    from .frames import to_local
+    from .. import model as m
+    from ..equilibrium import _Problem, steering_for_elevation
+    from ..frames import to_local
 
     eq = steering_for_elevation(plant, theta, r, -v, w)
     pb = _Problem(plant, r, -v, w)
@@ -1152,7 +1152,7 @@ def _measure_key(params: SystemParams, box: OperatingBox) -> str:
     import hashlib
     import json
 
-    from .params import to_mapping
+    from ..params import to_mapping
 
     sections = ("wing", "tether", "environment", "actuator", "main_drum", "steering_drums")
     data = {s: to_mapping(getattr(params, s)) for s in sections}
@@ -1196,10 +1196,10 @@ def measure_box(params: SystemParams, box: OperatingBox | None = None) -> BoxMea
     -------
     BoxMeasurement
     """
-    from .control import NominalMasses
-    from .equilibrium import NoEquilibrium
-    from .ground_view import design_plant
-    from .reel_limit import reel_in_table
+    from ..control import NominalMasses
+    from ..equilibrium import NoEquilibrium
+    from ..ground_view import design_plant
+    from ..reel_limit import reel_in_table
 
     box = OperatingBox() if box is None else box
     winds = box.wind_speeds
@@ -1258,8 +1258,8 @@ def measure_point(
     kite_gu.core.equilibrium.NoEquilibrium
         where no static position exists
     """
-    from .control import NominalMasses
-    from .ground_view import design_plant
+    from ..control import NominalMasses
+    from ..ground_view import design_plant
 
     plant = design_plant(params, wind_speed)
     theta = params.control.theta_ref
