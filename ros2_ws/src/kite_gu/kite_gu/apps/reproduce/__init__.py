@@ -2727,7 +2727,3 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     print(f"total wall time {time.perf_counter() - t0:.1f} s")
     return 0 if len(analysed) == len(graph) else 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())
