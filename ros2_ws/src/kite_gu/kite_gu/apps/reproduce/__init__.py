@@ -99,7 +99,6 @@ from .graph_runs import (
 from .outputs import (
     CYCLE_COLUMNS,
     _cell,
-    _json_safe,
     format_claims,
     write_csv,
     write_force_model,
@@ -163,7 +162,6 @@ __all__ = [
     "_cell",
     "_certificate_summary",
     "_fmt",
-    "_json_safe",
     "_MONITOR",
     "_phase_mask",
     "_pyplot",

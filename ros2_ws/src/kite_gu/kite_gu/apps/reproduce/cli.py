@@ -11,8 +11,10 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from kite_gu.analysis.report import json_safe
+
 from .graph_runs import find_full_cycle, fly_graph, graph_claims
-from .outputs import _json_safe, format_claims, write_outputs
+from .outputs import format_claims, write_outputs
 from .paper import CLAIM_IDS, CONTROLLERS, TURBULENCE_INTENSITY
 from .plan import FULL, QUICK, make_tasks
 from .runs import run_tasks
@@ -96,8 +98,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             for c, g in graph.items()
         },
     }
-    (out / "claims.json").write_text(json.dumps(_json_safe(claims), indent=2) + "\n")
-    (out / "run_info.json").write_text(json.dumps(_json_safe(meta), indent=2) + "\n")
+    (out / "claims.json").write_text(json.dumps(json_safe(claims), indent=2) + "\n")
+    (out / "run_info.json").write_text(json.dumps(json_safe(meta), indent=2) + "\n")
     from kite_gu.analysis.claims_report import write_claims_report
 
     first = {c: (results[("scenario", c)]["cycles"] or [None])[0] for c in CONTROLLERS}

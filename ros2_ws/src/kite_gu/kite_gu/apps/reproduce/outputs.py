@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -13,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from kite_gu import scenario
+from kite_gu.analysis.report import json_safe
 from kite_gu.core import control as ctl
 from kite_gu.core import runner
 from kite_gu.core.metrics import CycleMetrics
@@ -63,21 +63,6 @@ def write_series_csv(path: Path, series: dict) -> None:
         fh.write(",".join(names + ["phase_name"]) + "\n")
         for row, ph in zip(data, phases, strict=True):
             fh.write(",".join(f"{v:.10g}" for v in row) + f",{ph}\n")
-
-
-def _json_safe(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {str(k): _json_safe(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_json_safe(x) for x in v]
-    if isinstance(v, (np.floating, float)):
-        f = float(v)
-        return f if math.isfinite(f) else None
-    if isinstance(v, (np.integer,)):
-        return int(v)
-    if isinstance(v, np.bool_):
-        return bool(v)
-    return v
 
 
 CYCLE_COLUMNS = (
@@ -248,7 +233,7 @@ def write_outputs(out: Path, results: dict, plan: Plan) -> tuple[list[dict], lis
     claims += lq_claims(cres["lq_model"])
     (out / "certificate.json").write_text(
         json.dumps(
-            _json_safe({"schedule": cres["certificate"], "box": cres["certificate_box"]}),
+            json_safe({"schedule": cres["certificate"], "box": cres["certificate_box"]}),
             indent=1,
         )
         + "\n"
