@@ -71,6 +71,21 @@ def _shade(ax, t: np.ndarray, phase: np.ndarray) -> None:
             seen.add(name)
 
 
+def figure(width: float, height: float) -> Figure:
+    """A new figure [inches] in the style of this module's (Agg canvas, no pyplot state, its
+    dpi and constrained layout), for figures drawn elsewhere: the paper reproduction's
+    (:mod:`kite_gu.apps.reproduce.plots`) and the envelope's heat maps. Save it with
+    ``fig.savefig(path)`` (at the figure's dpi)."""
+    return _figure(width, height)
+
+
+def shade_phases(ax, t: np.ndarray, phase: np.ndarray) -> None:
+    """Shade the transition, retraction and safe phases of ``phase`` (phase names, one per
+    sample of ``t``) as this module's figures do (:data:`SHADE`, gid ``phase:<name>``, one
+    legend entry per phase)."""
+    _shade(ax, t, phase)
+
+
 def _cycle_slice(t: np.ndarray, c: CycleMetrics) -> np.ndarray:
     return (t >= c.start) & (t <= c.end)
 

@@ -155,7 +155,7 @@ from .plan import (
     run_duration,
     scenario_dir,
 )
-from .plots import _pyplot, _shade_phases, plot_loyd, plot_phi_theta, plot_sweep
+from .plots import plot_loyd, plot_phi_theta, plot_sweep
 from .runs import certificate_task, execute, fly, run_tasks
 
 __all__ = [
@@ -164,10 +164,8 @@ __all__ = [
     "_fmt",
     "_MONITOR",
     "_phase_mask",
-    "_pyplot",
     "_refused",
     "_run_overrides",
-    "_shade_phases",
     "_wrap",
     "bad_input_claims",
     "border_excursion",

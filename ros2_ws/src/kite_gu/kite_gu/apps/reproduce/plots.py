@@ -1,4 +1,6 @@
-"""The reproduction's figures in the style of the paper's."""
+"""The reproduction's figures in the style of the paper's, drawn in the style of every figure of
+the package (:func:`kite_gu.analysis.figures.figure`: Agg canvas, dpi, constrained layout; the
+phases shaded by :func:`kite_gu.analysis.figures.shade_phases`)."""
 
 from __future__ import annotations
 
@@ -7,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from kite_gu.analysis import figures
 from kite_gu.core import control as ctl
-from kite_gu.core import runner
 from kite_gu.core.metrics import CycleMetrics
 
 from .paper import (
@@ -21,36 +23,18 @@ from .paper import (
 )
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _shade_phases(ax, t: np.ndarray, phase: np.ndarray) -> None:
-    colors = {
-        runner.PHASE_CODE[ctl.TRANSITION]: "#fde9c4",
-        runner.PHASE_CODE[ctl.RETRACTION]: "#d6e8f7",
-    }
-    change = np.flatnonzero(np.diff(phase)) + 1
-    starts = np.concatenate(([0], change))
-    ends = np.concatenate((change, [len(phase)]))
-    for a, b in zip(starts, ends, strict=True):
-        col = colors.get(int(phase[a]))
-        if col:
-            ax.axvspan(t[a], t[min(b, len(t) - 1)], color=col, lw=0)
+def _phase_names(codes: np.ndarray) -> np.ndarray:
+    """The phase names of the runner's phase codes (what :func:`figures.shade_phases` takes)."""
+    return np.asarray(ctl.PHASES)[np.asarray(codes).astype(int)]
 
 
 def plot_phi_theta(path: Path, series: dict, cyc: CycleMetrics, controller: str) -> None:
     """``fig:PHTH_PwrCycle``: phi (dashed) and theta (solid) over one power cycle."""
-    plt = _pyplot()
     t = series["t"]
     m = (t >= cyc.start) & (t <= cyc.end)
-    fig, ax = plt.subplots(figsize=(7.0, 3.6))
-    _shade_phases(ax, t[m], series["phase"][m])
+    fig = figures.figure(7.0, 3.6)
+    ax = fig.subplots()
+    figures.shade_phases(ax, t[m], _phase_names(series["phase"][m]))
     ax.plot(t[m], series["theta"][m], "k-", lw=1.2, label=r"$\theta$")
     ax.plot(t[m], series["phi"][m] - series["phi_w"][m], "k--", lw=1.0, label=r"$\phi-\phi_W$")
     ax.axhline(
@@ -64,16 +48,14 @@ def plot_phi_theta(path: Path, series: dict, cyc: CycleMetrics, controller: str)
     ax.set_title(f"One power cycle, {controller} retraction, W0 = 5 m/s, reel-in 2.5 m/s")
     ax.legend(loc="lower left", fontsize=8, ncol=4)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    fig.savefig(path)
 
 
 def plot_sweep(path: Path, rows: list[dict], kind: str, vmax: dict) -> None:
     """``fig:TrackErr_PwrCycles``: solid the paper's velocity-angle law, dashed state feedback,
     dotted the velocity-angle controller as flown."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6.0, 3.6))
+    fig = figures.figure(6.0, 3.6)
+    ax = fig.subplots()
     styles = {
         PAPER_LAW: ("k-o", "regularized velocity angle (the paper's law)"),
         "elevation": ("k--s", "state feedback (elevation)"),
@@ -117,9 +99,7 @@ def plot_sweep(path: Path, rows: list[dict], kind: str, vmax: dict) -> None:
     ax.set_ylim(bottom=0.0)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    fig.savefig(path)
 
 
 def plot_loyd(
@@ -133,8 +113,8 @@ def plot_loyd(
 ) -> None:
     """``fig:Exp_PwrCycle_wCWTF``: measured line force (solid) and model (dot-dashed); the
     samples the model was fitted on (``fitted``, boolean per sample) are shaded."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7.0, 3.6))
+    fig = figures.figure(7.0, 3.6)
+    ax = fig.subplots()
     edges = np.flatnonzero(np.diff(np.concatenate(([0], fitted.astype(int), [0]))))
     for k, (a, b) in enumerate(zip(edges[::2], edges[1::2], strict=True)):
         ax.axvspan(t[a], t[b - 1], color="0.9", lw=0, label="fit samples" if k == 0 else None)
@@ -153,6 +133,4 @@ def plot_loyd(
     ax.set_title(title)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    fig.savefig(path)
