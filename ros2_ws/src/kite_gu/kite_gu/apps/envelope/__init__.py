@@ -994,7 +994,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"envelope: {len(errors)} cells could not be run (see stderr)", file=sys.stderr)
         return 1
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
