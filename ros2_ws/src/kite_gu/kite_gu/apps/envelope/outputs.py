@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from kite_gu.analysis import figures
 from kite_gu.analysis.report import json_safe
 
 from .grid import AXES, CONTROLLERS, Cell
@@ -72,12 +73,8 @@ def _values(rows: list[dict], key: str) -> list:
 def heat_maps(out: Path, rows: list[dict]) -> list[str]:
     """One PNG per metric of :data:`HEAT_MAPS`: a panel per controller (rows of panels) and
     reel-in speed (columns of panels); in each, rows ``W0``, columns ``phi_W`` x side x
-    turbulence; the value written in each cell, cells failing the metric's target crossed."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    turbulence; the value written in each cell, cells failing the metric's target crossed.
+    Drawn in the package's figure style (:func:`kite_gu.analysis.figures.figure`)."""
     ctrls = [c for c in CONTROLLERS if any(r["controller"] == c for r in rows)]
     winds = _values(rows, "wind_speed")
     reels = _values(rows, "reel_in_speed")
@@ -92,13 +89,10 @@ def heat_maps(out: Path, rows: list[dict]) -> list[str]:
     ]
     files = []
     for key, title, unit, scale, fmt, target in HEAT_MAPS:
-        fig, axes = plt.subplots(
-            len(ctrls),
-            len(reels),
-            figsize=(1.2 + 0.62 * len(cols) * len(reels), 1.0 + 0.42 * len(winds) * len(ctrls)),
-            squeeze=False,
-            constrained_layout=True,
+        fig = figures.figure(
+            1.2 + 0.62 * len(cols) * len(reels), 1.0 + 0.42 * len(winds) * len(ctrls)
         )
+        axes = fig.subplots(len(ctrls), len(reels), squeeze=False)
         grids = []
         for ci, c in enumerate(ctrls):
             for vi, v in enumerate(reels):
@@ -156,8 +150,7 @@ def heat_maps(out: Path, rows: list[dict]) -> list[str]:
         crossed = "; crossed: fails its target" if target else ""
         fig.suptitle(f"{title} [{unit}]{crossed}", fontsize=9)
         name = f"heat_{key}.png"
-        fig.savefig(out / name, dpi=110)
-        plt.close(fig)
+        fig.savefig(out / name)
         files.append(name)
     return files
 
