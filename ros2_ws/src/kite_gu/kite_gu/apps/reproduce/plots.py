@@ -131,6 +131,8 @@ def plot_loyd(
     ax.set_xlabel("time [s]")
     ax.set_ylabel("force [N]")
     ax.set_title(title)
-    ax.legend(fontsize=8)
+    # placed as in figures.force_model: loc="best" searches every sample of the series (slow,
+    # with a warning, once per layout pass) and lands there on these figures anyway
+    ax.legend(fontsize=8, loc="upper right")
     ax.grid(alpha=0.3)
     fig.savefig(path)
