@@ -22,4 +22,4 @@ if [[ ! -f "$REPO/env.sh" ]]; then
 fi
 # shellcheck disable=SC1091
 source "$REPO/env.sh"
-exec python -m kite_gu.apps.reproduce --graph --full-cycle "$REPO/scripts/full_cycle.sh" "$@"
+exec python -m kite_gu.apps.reproduce --graph "$@"

@@ -162,7 +162,7 @@ from pathlib import Path
 from kite_gu.graph import processes as gp
 try:
     with gp.interrupt_on_signals(), gp.Graph(Path({str(tmp_path)!r})) as g:
-        p = g.start("kid", [sys.executable, "-c", {CHILD!r}, "kid"])
+        p = g.start("kid", [sys.executable, "-c", {CHILD!r}, "kid"], prefix=["env", "-C", g.logs])
         print(p.pid, flush=True)
         while True:
             time.sleep(0.05)

@@ -1,5 +1,5 @@
 """The scenario options (kite_gu.scenario): one mapping to parameters for the in-process run
-(scripts/run.sh, apps/cycles.py), the node graph (scripts/full_cycle.sh, kite_gu/graph/full_cycle.py)
+(scripts/run.sh, apps/cycles.py), the node graph (scripts/full_cycle.sh, kite_gu.graph.full_cycle)
 and the reproduction; the per-cycle fields both write; the new metrics on a hand-made series."""
 
 from __future__ import annotations
@@ -17,10 +17,10 @@ import yaml
 
 from kite_gu import scenario
 from kite_gu.apps import bag_metrics, cycles, reproduce, run_params
-from kite_gu.graph import full_cycle
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.metrics import CycleMetrics, cycle_metrics, format_table
 from kite_gu.core.params import SystemParams, load_params, to_mapping
+from kite_gu.graph import full_cycle
 
 ROOT = Path(__file__).resolve().parents[1]
 REF_BAG = ROOT / "bags" / "reference" / "bag"

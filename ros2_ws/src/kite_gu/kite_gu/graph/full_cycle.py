@@ -224,22 +224,25 @@ def run(
     on_progress: Callable[[Progress], None] | None = None,
     on_tick: Callable[[Graph], None] | None = None,
     env: dict | None = None,
+    say: Callable[[str], None] | None = None,
 ) -> Result:
     """Fly the scenario through the graph into ``out`` (made by :func:`write_run`).
 
     ``on_progress`` gets the monitor's progress at each phase change, ``on_tick`` the
-    :class:`Graph` about every 0.1 s (e.g. to sample the processes' memory).
+    :class:`Graph` about every 0.1 s (e.g. to sample the processes' memory); ``say`` takes
+    the launcher's and the monitor's lines (default: stderr).
     """
+    say = say or _say
     p = sc.params
     cycles = p.control.supervisor.cycles
-    with Graph(out / "logs", env=isolated_env(env), say=_say) as g:
+    with Graph(out / "logs", env=isolated_env(env), say=say) as g:
         nodes = start_nodes(g, out, opts)
         try:
             with Observer("full_cycle_observer") as obs:
                 obs.wait_connected(nodes, opts.connect_timeout)
         except NotConnected as exc:
             g.close()
-            _say(f"the nodes did not come up ({exc}); see {out / 'logs'}/")
+            say(f"the nodes did not come up ({exc}); see {out / 'logs'}/")
             return Result(out, 6, None, 0.0, g.exited(), {})
         # sim_node waits for the command publishers and for the subscribers of its streams
         # (estimator, reeling, recorder) before the first step, so nothing is lost at the start
@@ -248,7 +251,7 @@ def run(
         faults = ProcessFaults(list(sc.process_faults), g) if sc.process_faults else None
         tick = (lambda: on_tick(g)) if on_tick else None
         t0 = time.monotonic()
-        with Monitor(cycles, faults=faults, on_progress=on_progress, on_tick=tick) as mon:
+        with Monitor(cycles, faults=faults, on_progress=on_progress, on_tick=tick, say=say) as mon:
             code = mon.run(max_sim_time=opts.max_sim_time or 1e9)
         wall = time.monotonic() - t0
         pids = {n: pr.pid for n, pr in g.procs.items()}

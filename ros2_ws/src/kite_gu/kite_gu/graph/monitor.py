@@ -111,6 +111,7 @@ class Monitor:
         faults: ProcessFaults | None = None,
         on_progress: Callable[[Progress], None] | None = None,
         on_tick: Callable[[], None] | None = None,
+        say: Callable[[str], None] | None = None,
     ):
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
@@ -133,6 +134,7 @@ class Monitor:
         self.faults = faults
         self.on_progress = on_progress
         self.on_tick = on_tick
+        self.say = say or (lambda text: print(text, file=sys.stderr, flush=True))
         self.progress = Progress(cycles=cycles)
         self.wall0 = time.monotonic()
         self.last_clock_wall: float | None = None
@@ -176,12 +178,10 @@ class Monitor:
         wall = time.monotonic() - self.wall0
         pr.real_time_factor = pr.sim_t / wall if wall > 0 else 0.0
         total = f"/{pr.cycles}" if pr.cycles else ""
-        print(
+        self.say(
             f"[monitor] t = {pr.sim_t:7.2f} s  cycle {pr.cycle + 1}{total}  phase "
             f"{msg.data:<10}  {pr.real_time_factor:5.1f}x real time  missed deadlines "
-            f"{pr.missed}",
-            file=sys.stderr,
-            flush=True,
+            f"{pr.missed}"
         )
         if self.on_progress is not None:
             self.on_progress(pr)
@@ -207,17 +207,17 @@ class Monitor:
             if self.done:
                 return EXIT_DONE
             if self.sim_ended:
-                _log(f"the simulation ended: {self.sim_ended}")
+                self.say(f"[monitor] the simulation ended: {self.sim_ended}")
                 return EXIT_SIM_ENDED
             if self.progress.sim_t >= max_sim_time:
-                _log(f"sim-time limit {max_sim_time} s reached")
+                self.say(f"[monitor] sim-time limit {max_sim_time} s reached")
                 return EXIT_SIM_TIME
             if self.last_clock_wall is None:
                 if now - self.wall0 > startup_timeout:
-                    _log("no /clock: the graph did not start")
+                    self.say("[monitor] no /clock: the graph did not start")
                     return EXIT_NO_START
             elif now - self.last_clock_wall > stall_timeout:
-                _log(f"/clock stalled at t = {self.progress.sim_t:.2f} s")
+                self.say(f"[monitor] /clock stalled at t = {self.progress.sim_t:.2f} s")
                 return EXIT_STALLED
 
     def close(self) -> None:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from kite_gu.analysis.report import json_safe
 
-from .graph_runs import find_full_cycle, fly_graph, graph_claims
+from .graph_runs import fly_graph, graph_claims
 from .outputs import format_claims, write_outputs
 from .paper import CLAIM_IDS, CONTROLLERS, TURBULENCE_INTENSITY
 from .plan import FULL, QUICK, make_tasks
@@ -42,21 +42,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument(
         "--graph",
         action="store_true",
-        help="also fly one cycle per controller through the node graph (scripts/full_cycle.sh) "
+        help="also fly one cycle per controller through the node graph (kite_gu.graph.full_cycle) "
         "and analyse the bags (scripts/reproduce_paper.sh sets it)",
     )
     ap.add_argument("--no-graph", action="store_true", help="do not (overrides --graph)")
-    ap.add_argument(
-        "--full-cycle",
-        type=Path,
-        help="scripts/full_cycle.sh to use for --graph (default: the one of the source tree)",
-    )
     args = ap.parse_args(argv)
-    graph_script = None
-    if args.graph and not args.no_graph:
-        graph_script = args.full_cycle or find_full_cycle()
-        if graph_script is None or not Path(graph_script).is_file():
-            ap.error(f"--graph: no scripts/full_cycle.sh (got {graph_script}); pass --full-cycle")
+    with_graph = args.graph and not args.no_graph
     if args.jobs < 1:
         ap.error(f"--jobs must be >= 1, got {args.jobs}")
     t0 = time.perf_counter()
@@ -76,7 +67,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             log(f"error in {k}:\n{e}")
         log(f"{len(errors)} run(s) failed; no claims written")
         return 1
-    graph = fly_graph(out, Path(graph_script), results, log) if graph_script else {}
+    graph = fly_graph(out, results, log) if with_graph else {}
     claims, files = write_outputs(out, results, plan)
     missing = set(CLAIM_IDS) - {c["id"] for c in claims}
     if missing:

@@ -1,14 +1,13 @@
-"""Through the node graph (``scripts/full_cycle.sh``), each run analysed from its bag, and the
-scenario's claims computed again from those runs (ids ``graph.*``)."""
+"""Through the node graph (:func:`kite_gu.graph.full_cycle.run`, what ``scripts/full_cycle.sh``
+runs), each run analysed from its bag, and the scenario's claims computed again from those runs
+(ids ``graph.*``)."""
 
 from __future__ import annotations
 
 import json
 import math
 import os
-import re
 import shutil
-import subprocess
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -24,21 +23,11 @@ from .plan import Plan
 
 GRAPH_CYCLES = 1
 GRAPH_FIGURES = ("path.png", "angles.png", "gamma.png", "force_model.png")
-_MONITOR = re.compile(r"\[monitor\] t =\s*([0-9.]+) s.*?([0-9.]+)x real time")
 
 
-def find_full_cycle() -> Path | None:
-    """``scripts/full_cycle.sh`` of the source tree this module comes from, if any."""
-    for parent in Path(__file__).resolve().parents:
-        cand = parent / "scripts" / "full_cycle.sh"
-        if cand.is_file():
-            return cand
-    return None
-
-
-def run_graph(out: Path, controller: str, script: Path, expected_s: float, bar) -> dict:
+def run_graph(out: Path, controller: str, expected_s: float, bar) -> dict:
     """Fly :data:`GRAPH_CYCLES` cycle(s) with ``controller`` through the node graph
-    (``script`` = ``scripts/full_cycle.sh``) into ``out/graph_<controller>/`` (replaced if it
+    (:func:`kite_gu.graph.full_cycle.run`) into ``out/graph_<controller>/`` (replaced if it
     exists), then analyse the bag (:mod:`kite_gu.analysis`) into its ``analysis/``.
 
     ``bar`` (:class:`~kite_gu.analysis.progress.Progress` in sim seconds) follows the monitor's
@@ -49,41 +38,39 @@ def run_graph(out: Path, controller: str, script: Path, expected_s: float, bar) 
     """
     from kite_gu.analysis import report as areport
     from kite_gu.analysis.series import load_run
+    from kite_gu.graph import full_cycle
 
     d = out / f"graph_{controller}"
     if d.exists():
         shutil.rmtree(d)
-    d.mkdir(parents=True)
     log_path = d / "full_cycle.log"
-    cmd = ["bash", str(script), "--cycles", str(GRAPH_CYCLES), "--out", str(d)]
-    cmd += ["--retraction", controller.replace("_", "-")]
+    argv = ["--cycles", str(GRAPH_CYCLES), "--out", str(d)]
+    argv += ["--retraction", controller.replace("_", "-")]
+    sc, d = full_cycle.resolve(full_cycle.parser().parse_args(argv))
+    d = full_cycle.write_run(sc, d)
     start_cost = bar.done_cost
     t0 = time.perf_counter()
-    with (
-        log_path.open("w") as log,
-        subprocess.Popen(
-            cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1
-        ) as proc,
-    ):
-        assert proc.stdout is not None
-        for line in proc.stdout:
-            log.write(line)
-            m = _MONITOR.search(line)
-            if m:
-                sim_t = min(float(m.group(1)), expected_s)
-                bar.set(start_cost + sim_t, f"{controller}: t = {float(m.group(1)):.0f} s sim")
-        code = proc.wait()
-    bar.set(start_cost + expected_s, f"{controller}: full_cycle.sh exit {code}")
+    with log_path.open("w") as log:
+
+        def say(text: str) -> None:
+            log.write(text + "\n")
+            log.flush()
+
+        def progress(p) -> None:
+            bar.set(start_cost + min(p.sim_t, expected_s), f"{controller}: t = {p.sim_t:.0f} s sim")
+
+        code = full_cycle.run(sc, d, full_cycle.Options(), on_progress=progress, say=say).code
+    bar.set(start_cost + expected_s, f"{controller}: full_cycle exit {code}")
     res: dict = {
         "exit_code": code,
         "wall_s": time.perf_counter() - t0,
-        "dir": str(d.relative_to(out)),
+        "dir": str(d.relative_to(out.resolve())),
         "log": str(log_path.relative_to(out)),
         "cycles": [],
     }
     bag = d / "bag"
     if not bag.exists():
-        res["error"] = f"full_cycle.sh exit {code} left no bag (see {res['log']})"
+        res["error"] = f"full_cycle exit {code} left no bag (see {res['log']})"
         return res
     try:
         run = load_run(bag)
@@ -158,7 +145,7 @@ def graph_claims(graph: dict, vmax: dict | None = None) -> list[dict]:
     return out
 
 
-def fly_graph(out: Path, script: Path, results: dict, log: Callable[[str], None]) -> dict:
+def fly_graph(out: Path, results: dict, log: Callable[[str], None]) -> dict:
     """Both controllers through the node graph, one after the other (each run is five
     processes; running them beside each other or beside the sweeps would only slow the
     lockstep down), and their comparison (``out/graph_compare/compare.md``)."""
@@ -169,11 +156,11 @@ def fly_graph(out: Path, script: Path, results: dict, log: Callable[[str], None]
     for c in CONTROLLERS:
         cyc = results[("scenario", c)]["cycles"]
         expected[c] = cyc[0].end + 5.0 if cyc else 200.0
-    log(f"node graph: {GRAPH_CYCLES} cycle per controller with {script}")
+    log(f"node graph: {GRAPH_CYCLES} cycle per controller (kite_gu.graph.full_cycle)")
     bar = Progress(sum(expected.values()), len(CONTROLLERS), prefix="[reproduce] graph ")
     graph = {}
     for c in CONTROLLERS:
-        graph[c] = run_graph(out, c, script, expected[c], bar)
+        graph[c] = run_graph(out, c, expected[c], bar)
         bar.done += 1
         if "error" in graph[c]:
             log(f"graph run {c}: {graph[c]['error']}")
