@@ -280,3 +280,23 @@ def test_choice_fields_are_validated_and_described() -> None:
         EstimatorParams(direction_source="wind")
     rows = {row[0]: row for row in prm.describe(EstimatorParams)}
     assert rows["direction_source"][1] == "auto"
+
+
+def test_a_removed_parameter_loads_with_a_warning_naming_why():
+    """control.supervisor.max_line_force was read by nothing (issue 12): the params.yaml of an
+    older bag still loads, the value ignored, with a warning that says why; a misspelt
+    parameter is still an error."""
+    import warnings
+
+    from kite_gu.core.params.schema import RemovedParameter
+
+    data = {"control": {"supervisor": {"max_line_force": 2500.0, "cycles": 2}}}
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        p = prm.load_params(data)
+    assert p.control.supervisor.cycles == 2
+    assert not hasattr(p.control.supervisor, "max_line_force")
+    assert [w.category for w in seen] == [RemovedParameter]
+    assert "torque_max" in str(seen[0].message)
+    with pytest.raises(ConfigError, match="max_line_forse: unknown parameter"):
+        prm.load_params({"control": {"supervisor": {"max_line_forse": 2500.0}}})

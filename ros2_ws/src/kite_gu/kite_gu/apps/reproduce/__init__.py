@@ -87,7 +87,6 @@ from .claims_stability import (
 from .claims_sweeps import sweep_claims, sweep_rows
 from .cli import main
 from .graph_runs import (
-    _MONITOR,
     GRAPH_CYCLES,
     GRAPH_FIGURES,
     fly_graph,
@@ -161,7 +160,6 @@ __all__ = [
     "_cell",
     "_certificate_summary",
     "_fmt",
-    "_MONITOR",
     "_phase_mask",
     "_refused",
     "_run_overrides",

@@ -59,14 +59,6 @@ class SupervisorParams:
         math.pi,
         source=_TUNED,
     )
-    max_line_force: float = param(
-        2500.0,
-        "N",
-        "above this line force the drum pays line out at low torque (torque_min)",
-        0.0,
-        lo_open=True,
-        source="main drum torque limit 480 N m / 0.16 m = 3 kN, with a margin",
-    )
     safe_elevation: float = param(
         1.1,
         "rad",

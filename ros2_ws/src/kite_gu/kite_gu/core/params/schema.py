@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any, TypeVar
@@ -176,6 +177,21 @@ def validate(record: Any, path: str = "") -> None:
 # --------------------------------------------------------------------------------------------
 
 
+class RemovedParameter(UserWarning):
+    """A parameter file sets a parameter that no longer exists (see :data:`REMOVED`)."""
+
+
+REMOVED = {
+    "control.supervisor.max_line_force": (
+        "removed: it was read by nothing; the line force the main drum holds is bounded by "
+        "control.reeling.torque_max / main_drum.radius (400 N m / 0.16 m = 2.5 kN: above it the "
+        "drum pays line out at torque_max); the value is ignored, delete the line"
+    ),
+}
+"""parameters that existed once: a file that still sets one (the params.yaml of an older bag)
+loads, with a warning saying why the value is ignored"""
+
+
 def _build(cls: type[T], data: Any, path: str) -> T:
     if data is None:
         data = {}
@@ -185,6 +201,10 @@ def _build(cls: type[T], data: Any, path: str) -> T:
         )
     known = {f.name: f for f in fields(cls)}
     unknown = sorted(set(data) - set(known))
+    for name in [n for n in unknown if f"{path}{n}" in REMOVED]:
+        warnings.warn(f"{path}{name}: {REMOVED[f'{path}{name}']}", RemovedParameter, 2)
+        data = {k: v for k, v in data.items() if k != name}
+        unknown.remove(name)
     if unknown:
         raise ConfigError(
             f"{path}{unknown[0]}: unknown parameter (known here: {', '.join(sorted(known))})"
