@@ -5,7 +5,8 @@
 context and prints one line per phase change (sim time, cycle, real-time factor) to stderr.
 :meth:`Monitor.run` returns
 
-* 0 when the phase ``done`` is published (all cycles flown),
+* 0 when the phase ``done`` is published (all cycles flown), :data:`DONE_TAIL_S` of sim time
+  later,
 * 3 when ``max_sim_time`` of sim time passes first,
 * 4 when ``sim_node`` reports that the simulation ended (crash, ...),
 * 5 when no ``/clock`` arrives for ``stall_timeout`` wall seconds (the graph is stuck),
@@ -34,6 +35,12 @@ from kite_gu.graph.processes import Graph
 from kite_gu.ros import interface as itf
 
 EXIT_DONE, EXIT_SIM_TIME, EXIT_SIM_ENDED, EXIT_STALLED, EXIT_NO_START = 0, 3, 4, 5, 6
+
+DONE_TAIL_S = 1.0
+"""sim seconds the run goes on after ``done`` before the monitor ends it: the last cycle's
+closing samples (the truth, the controller's state in ``done``) reach the recorder first"""
+DONE_TAIL_WALL_S = 5.0
+"""... unless the sim stops stepping: the wall seconds the tail may take at most"""
 
 
 def _log(text: str) -> None:
@@ -140,6 +147,7 @@ class Monitor:
         self.last_clock_wall: float | None = None
         self.sim_ended = ""
         self.done = False
+        self.done_at = (0.0, 0.0)  # sim and wall time of "done"
         self.resume: dict = {}  # the controller's phase, cycle and side (for a restart)
         n = self.node
         n.create_subscription(String, itf.PHASE, self._on_phase, itf.LATCHED_QOS)
@@ -185,8 +193,9 @@ class Monitor:
         )
         if self.on_progress is not None:
             self.on_progress(pr)
-        if msg.data == "done":
+        if msg.data == "done" and not self.done:
             self.done = True
+            self.done_at = (pr.sim_t, time.monotonic())
 
     def run(
         self,
@@ -205,7 +214,10 @@ class Monitor:
             if self.on_tick is not None:
                 self.on_tick()
             if self.done:
-                return EXIT_DONE
+                sim0, wall0 = self.done_at
+                if self.progress.sim_t >= sim0 + DONE_TAIL_S or now > wall0 + DONE_TAIL_WALL_S:
+                    return EXIT_DONE
+                continue
             if self.sim_ended:
                 self.say(f"[monitor] the simulation ended: {self.sim_ended}")
                 return EXIT_SIM_ENDED
