@@ -10,7 +10,6 @@ captured stderr) each update is one line::
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -125,22 +124,14 @@ def run_parallel(
     jobs: int,
     on_result: Callable[[int, Any], None],
     bar: Progress,
+    scheduler: str | None = None,
 ) -> None:
-    """``fn(item)`` for each of ``items`` on ``jobs`` processes (in this one if ``jobs <= 1``),
-    in the given order; ``on_result(index, result)`` as each one finishes, the bar redrawn
-    every second while none does, and closed at the end. ``fn`` must be picklable for
-    ``jobs > 1`` (a module-level function or a ``functools.partial`` of one)."""
-    if jobs <= 1:
-        for i, item in enumerate(items):
-            on_result(i, fn(item))
-    else:
-        with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {pool.submit(fn, item): i for i, item in enumerate(items)}
-            pending = set(futures)
-            while pending:
-                finished, pending = cf.wait(pending, timeout=1.0, return_when=cf.FIRST_COMPLETED)
-                for fut in finished:
-                    on_result(futures[fut], fut.result())
-                if not finished:
-                    bar.refresh()
-    bar.close()
+    """``fn(item)`` for each of ``items`` on ``jobs`` processes of a local Dask cluster, or on
+    the Dask cluster at ``scheduler`` (``"tcp://host:port"``), or in this process, in order, if
+    ``jobs <= 1`` and no ``scheduler``; ``on_result(index, result)`` as each one finishes, the
+    bar redrawn every second while none does, and closed at the end. An exception of ``fn``
+    is raised here. ``fn`` must be picklable (a module-level function or a
+    ``functools.partial`` of one). See :func:`kite_gu.analysis.sweep.run_sweep`."""
+    from kite_gu.analysis.sweep import run_sweep
+
+    run_sweep(fn, items, jobs, on_result, bar, scheduler=scheduler)

@@ -1,0 +1,106 @@
+"""One sweep runner for the reproduction, the envelope and any later Monte Carlo.
+
+``run_sweep(fn, items, jobs, on_result, bar, scheduler=None)`` computes ``fn(item)`` for each
+item and hands each result to ``on_result(index, result)`` as soon as it is done (completion
+order), on a Dask ``distributed`` cluster:
+
+* ``scheduler=None`` and ``jobs > 1``: a ``distributed.LocalCluster`` made for this call,
+  ``jobs`` worker processes of one thread each, no dashboard, its logs silenced (a failed
+  task is reported by its exception, below);
+* ``scheduler="tcp://host:port"``: a ``distributed.Client`` to a cluster that runs already
+  (``dask scheduler`` and ``dask worker tcp://host:port`` started with this project's
+  environment, e.g. after ``source env.sh``: the workers import ``kite_gu``); ``jobs`` is then
+  unused, the cluster's workers decide the parallelism;
+* ``scheduler=None`` and ``jobs <= 1``: in this process, one item after the other, in order
+  (no Dask at all).
+
+While no result comes in, the bar is redrawn every second (``bar.refresh()``); it is closed
+(``bar.close()``) once every result is in. An exception raised by ``fn`` leaves this function
+as it was raised (same type and message: ``distributed`` re-raises it from the worker), the
+item gets no ``on_result``, the bar is not closed, and the items not yet done are cancelled.
+``fn`` and the items must pickle (``cloudpickle``: a module-level function or a
+``functools.partial`` of one is safest, since a remote worker imports it by name).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import logging
+import uuid
+from collections.abc import Callable, Iterator, Sequence
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from kite_gu.analysis.progress import Progress
+
+#: seconds between two redraws of the bar while no result comes in
+REFRESH = 1.0
+
+
+def run_sweep(
+    fn: Callable[[Any], Any],
+    items: Sequence[Any],
+    jobs: int,
+    on_result: Callable[[int, Any], None],
+    bar: Progress,
+    scheduler: str | None = None,
+) -> None:
+    """``fn(item)`` for each of ``items``; see the module's doc for where and how."""
+    if scheduler is None and jobs <= 1:
+        for i, item in enumerate(items):
+            on_result(i, fn(item))
+        bar.close()
+        return
+    import distributed  # here: the serial path and importers of this module need no Dask
+
+    with _client(distributed, jobs, scheduler) as client, client.as_current():
+        # as_current: distributed.wait below uses this client even if the caller has others
+        tag = uuid.uuid4().hex[:8]
+        # One callable per item (the item bound in a partial): Dask then passes it through
+        # as it is, instead of looking into tuples/lists/dicts of arguments for tasks.
+        futures = [
+            client.submit(functools.partial(fn, item), key=f"sweep-{tag}-{i}", pure=False)
+            for i, item in enumerate(items)
+        ]
+        index = {f.key: i for i, f in enumerate(futures)}
+        pending = set(futures)
+        try:
+            while pending:
+                try:
+                    finished, pending = distributed.wait(
+                        pending, timeout=REFRESH, return_when="FIRST_COMPLETED"
+                    )
+                except distributed.TimeoutError:
+                    bar.refresh()
+                    continue
+                for fut in finished:
+                    on_result(index[fut.key], fut.result())
+        except BaseException:
+            client.cancel(list(pending))
+            raise
+    bar.close()
+
+
+@contextlib.contextmanager
+def _client(distributed: Any, jobs: int, scheduler: str | None) -> Iterator[Any]:
+    """A Client to ``scheduler``, or to a LocalCluster of ``jobs`` processes made for it
+    (both closed on exit)."""
+    if scheduler is not None:
+        with distributed.Client(scheduler) as client:
+            yield client
+        return
+    with (
+        distributed.LocalCluster(
+            n_workers=jobs,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            # its HTTP server (health, metrics) stays, on a free port instead of 8787: no
+            # "port 8787 is already in use" warning when another cluster runs here
+            scheduler_kwargs={"dashboard_address": ":0"},
+            silence_logs=logging.CRITICAL,
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        yield client
