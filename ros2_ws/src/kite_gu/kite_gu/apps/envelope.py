@@ -522,7 +522,11 @@ def _refused(cell: Cell, why: str) -> dict[str, Any]:
 
 # --------------------------------------------------------------------------------- running
 def run_cells(
-    cells: list[Cell], setup: Setup, jobs: int, log: Callable[[str], None] | None = None
+    cells: list[Cell],
+    setup: Setup,
+    jobs: int,
+    log: Callable[[str], None] | None = None,
+    scheduler: str | None = None,
 ) -> list[dict]:
     """Fly ``cells`` on ``jobs`` processes (in this one if 1) with a progress bar and the time
     left on stderr; rows in the order of ``cells``."""
@@ -546,6 +550,7 @@ def run_cells(
         jobs,
         lambda k, row: done(order[k], row),
         bar,
+        scheduler=scheduler,
     )
     return [rows[i] for i in range(len(cells))]
 
@@ -879,6 +884,13 @@ def parser() -> argparse.ArgumentParser:
         "--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: cores)"
     )
     ap.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on the Dask cluster at ADDRESS (tcp://host:port of a `dask scheduler` whose "
+        "workers have this environment); default: a local cluster of --jobs processes (none "
+        "with --jobs 1)",
+    )
+    ap.add_argument(
         "--quick",
         action="store_true",
         help=f"{len(QUICK)} cells with both controllers (W0 3, 5, 8 m/s; phi_W +-0.5, 0)",
@@ -959,7 +971,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     jobs = min(args.jobs, len(cells))
     print(f"[envelope] {len(cells)} cells on {jobs} processes -> {out}", file=sys.stderr)
     t0 = time.perf_counter()
-    rows = run_cells(cells, setup, jobs, log=lambda m: print(m, file=sys.stderr))
+    rows = run_cells(cells, setup, jobs, lambda m: print(m, file=sys.stderr), args.scheduler)
     wall = time.perf_counter() - t0
     meta = {
         "cells": len(cells),

@@ -486,7 +486,9 @@ def make_tasks(plan: Plan) -> list[Task]:
     return tasks
 
 
-def run_tasks(tasks: list[Task], jobs: int, log: Callable[[str], None]) -> dict[tuple, dict]:
+def run_tasks(
+    tasks: list[Task], jobs: int, log: Callable[[str], None], scheduler: str | None = None
+) -> dict[tuple, dict]:
     """Execute ``tasks`` on ``jobs`` processes (in this process if 1), with a progress bar on
     stderr (:class:`kite_gu.analysis.progress.Progress`; the estimate of the time left weighs
     each task by its expected simulated time ``Task.cost``). ``log`` is kept for messages."""
@@ -500,7 +502,7 @@ def run_tasks(tasks: list[Task], jobs: int, log: Callable[[str], None]) -> dict[
         status = "ERROR" if "error" in res else res.get("ended", "ok")
         bar.advance(task.cost, f"{task.label()}: {status}, {res['wall']:.1f} s")
 
-    run_parallel(execute, tasks, jobs, lambda i, res: progress(tasks[i], res), bar)
+    run_parallel(execute, tasks, jobs, lambda i, res: progress(tasks[i], res), bar, scheduler)
     return results
 
 
@@ -2655,6 +2657,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="worker processes (default: os.cpu_count())",
     )
     ap.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on the Dask cluster at ADDRESS (tcp://host:port of a `dask scheduler` whose "
+        "workers have this environment); default: a local cluster of --jobs processes (none "
+        "with --jobs 1)",
+    )
+    ap.add_argument(
         "--graph",
         action="store_true",
         help="also fly one cycle per controller through the node graph (scripts/full_cycle.sh) "
@@ -2684,7 +2693,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     tasks = make_tasks(plan)
     log(f"{'quick' if args.quick else 'full'} mode: {len(tasks)} runs on {args.jobs} processes")
-    results = run_tasks(tasks, args.jobs, log)
+    results = run_tasks(tasks, args.jobs, log, args.scheduler)
     errors = {k: r["error"] for k, r in results.items() if "error" in r}
     if errors:
         for k, e in errors.items():
