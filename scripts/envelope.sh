@@ -5,6 +5,7 @@
 # `python -m kite_gu.apps.envelope "$@"`; `--help` lists the options.
 #
 #   scripts/envelope.sh --out DIR [--quick] [--jobs N] [--wind-speeds 3,5] ...
+#   (--scheduler tcp://HOST:PORT: the cells on a running Dask cluster, docs/analysis.md)
 #
 # Leaves DIR/envelope.csv, DIR/envelope.md, DIR/envelope.json and DIR/heat_*.png.
 set -euo pipefail

@@ -4,8 +4,9 @@
 # retraction controller through the node graph (scripts/full_cycle.sh, analysed from the bags):
 # writes DIR/report.md (every claim: the paper's value, the measured one, whether it holds),
 # DIR/claims.json, CSV and PNG files, DIR/graph_*/ and prints the claims table.
-# Usage: scripts/reproduce_paper.sh --out DIR [--quick] [--jobs N] [--no-graph]   (arguments go
-# to `python -m kite_gu.apps.reproduce --graph`). Runs scripts/setup.sh first (quietly) if
+# Usage: scripts/reproduce_paper.sh --out DIR [--quick] [--jobs N] [--scheduler ADDRESS]
+# [--no-graph]   (arguments go to `python -m kite_gu.apps.reproduce --graph`; --scheduler: the
+# sweep on a running Dask cluster, docs/analysis.md). Runs scripts/setup.sh first (quietly) if
 # env.sh is missing.
 set -euo pipefail
 
