@@ -78,6 +78,13 @@ def parser() -> argparse.ArgumentParser:
         "--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: cores)"
     )
     ap.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on the Dask cluster at ADDRESS (tcp://host:port of a `dask scheduler` whose "
+        "workers have this environment); default: a local cluster of --jobs processes (none "
+        "with --jobs 1)",
+    )
+    ap.add_argument(
         "--quick",
         action="store_true",
         help=f"{len(QUICK)} cells with both controllers (W0 3, 5, 8 m/s; phi_W +-0.5, 0)",
@@ -158,7 +165,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     jobs = min(args.jobs, len(cells))
     print(f"[envelope] {len(cells)} cells on {jobs} processes -> {out}", file=sys.stderr)
     t0 = time.perf_counter()
-    rows = run_cells(cells, setup, jobs, log=lambda m: print(m, file=sys.stderr))
+    rows = run_cells(cells, setup, jobs, lambda m: print(m, file=sys.stderr), args.scheduler)
     wall = time.perf_counter() - t0
     meta = {
         "cells": len(cells),

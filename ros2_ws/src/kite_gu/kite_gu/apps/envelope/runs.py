@@ -54,7 +54,11 @@ def _refused(cell: Cell, why: str) -> dict[str, Any]:
 
 # --------------------------------------------------------------------------------- running
 def run_cells(
-    cells: list[Cell], setup: Setup, jobs: int, log: Callable[[str], None] | None = None
+    cells: list[Cell],
+    setup: Setup,
+    jobs: int,
+    log: Callable[[str], None] | None = None,
+    scheduler: str | None = None,
 ) -> list[dict]:
     """Fly ``cells`` on ``jobs`` processes (in this one if 1) with a progress bar and the time
     left on stderr; rows in the order of ``cells``."""
@@ -78,5 +82,6 @@ def run_cells(
         jobs,
         lambda k, row: done(order[k], row),
         bar,
+        scheduler=scheduler,
     )
     return [rows[i] for i in range(len(cells))]

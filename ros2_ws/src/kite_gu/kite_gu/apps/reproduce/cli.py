@@ -40,6 +40,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="worker processes (default: os.cpu_count())",
     )
     ap.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on the Dask cluster at ADDRESS (tcp://host:port of a `dask scheduler` whose "
+        "workers have this environment); default: a local cluster of --jobs processes (none "
+        "with --jobs 1)",
+    )
+    ap.add_argument(
         "--graph",
         action="store_true",
         help="also fly one cycle per controller through the node graph (kite_gu.graph.full_cycle) "
@@ -60,7 +67,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     tasks = make_tasks(plan)
     log(f"{'quick' if args.quick else 'full'} mode: {len(tasks)} runs on {args.jobs} processes")
-    results = run_tasks(tasks, args.jobs, log)
+    results = run_tasks(tasks, args.jobs, log, args.scheduler)
     errors = {k: r["error"] for k, r in results.items() if "error" in r}
     if errors:
         for k, e in errors.items():

@@ -138,7 +138,9 @@ def execute(task: Task) -> dict:
     return out
 
 
-def run_tasks(tasks: list[Task], jobs: int, log: Callable[[str], None]) -> dict[tuple, dict]:
+def run_tasks(
+    tasks: list[Task], jobs: int, log: Callable[[str], None], scheduler: str | None = None
+) -> dict[tuple, dict]:
     """Execute ``tasks`` on ``jobs`` processes (in this process if 1), with a progress bar on
     stderr (:class:`kite_gu.analysis.progress.Progress`; the estimate of the time left weighs
     each task by its expected simulated time ``Task.cost``). ``log`` is kept for messages."""
@@ -152,5 +154,5 @@ def run_tasks(tasks: list[Task], jobs: int, log: Callable[[str], None]) -> dict[
         status = "ERROR" if "error" in res else res.get("ended", "ok")
         bar.advance(task.cost, f"{task.label()}: {status}, {res['wall']:.1f} s")
 
-    run_parallel(execute, tasks, jobs, lambda i, res: progress(tasks[i], res), bar)
+    run_parallel(execute, tasks, jobs, lambda i, res: progress(tasks[i], res), bar, scheduler)
     return results
