@@ -12,14 +12,16 @@ order), on a Dask ``distributed`` cluster:
   environment, e.g. after ``source env.sh``: the workers import ``kite_gu``); ``jobs`` is then
   unused, the cluster's workers decide the parallelism;
 * ``scheduler=None`` and ``jobs <= 1``: in this process, one item after the other, in order
-  (no Dask at all).
+  (no Dask at all; nor with no items).
 
 While no result comes in, the bar is redrawn every second (``bar.refresh()``); it is closed
 (``bar.close()``) once every result is in. An exception raised by ``fn`` leaves this function
 as it was raised (same type and message: ``distributed`` re-raises it from the worker), the
-item gets no ``on_result``, the bar is not closed, and the items not yet done are cancelled.
-``fn`` and the items must pickle (``cloudpickle``: a module-level function or a
-``functools.partial`` of one is safest, since a remote worker imports it by name).
+item gets no ``on_result``, the bar is not closed, and the items not yet done are cancelled
+(the process pool this replaces ran them to their end first, then raised).
+``fn`` and the items must pickle with ``cloudpickle``: what an importable module defines goes
+by name (the workers import ``kite_gu``), what ``__main__`` defines (``python -m
+kite_gu.apps.envelope``) by value.
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ def run_sweep(
     scheduler: str | None = None,
 ) -> None:
     """``fn(item)`` for each of ``items``; see the module's doc for where and how."""
-    if scheduler is None and jobs <= 1:
+    if not items or (scheduler is None and jobs <= 1):  # no cluster for nothing
         for i, item in enumerate(items):
             on_result(i, fn(item))
         bar.close()
