@@ -44,9 +44,9 @@ from collections import deque
 from dataclasses import dataclass
 from typing import TypeVar
 
-from .params import EstimatorParams
-from .records import builder
-from .sensors import Measurements
+from ..params import EstimatorParams
+from ..records import builder
+from ..sensors import Measurements
 
 T = TypeVar("T")
 
