@@ -32,13 +32,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from . import laws
-from .errors import ConfigError
-from .estimator import Estimate
-from .ground_view import ground_view
-from .params import ControlParams, RetractionParams, SystemParams
-from .records import builder
-from .reel_limit import ReelInTable, reel_in_table, scheduled_speed
+from .. import laws
+from ..errors import ConfigError
+from ..estimator import Estimate
+from ..ground_view import ground_view
+from ..params import ControlParams, RetractionParams, SystemParams
+from ..records import builder
+from ..reel_limit import ReelInTable, reel_in_table, scheduled_speed
 
 _TWO_PI = 2.0 * math.pi
 _HALF_PI = 0.5 * math.pi
