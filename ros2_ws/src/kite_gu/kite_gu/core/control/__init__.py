@@ -25,6 +25,11 @@ Controllers (``sec:Automatic_Retraction``, ``tab:control_params_Ctrl``):
 
 Mirror convention: on the right side (``s = -1``) azimuths, velocity angles and steering change
 sign, so one law serves both sides.
+
+Modules: :mod:`.guidance` (angle helpers, the bearing to a target and the traction's target
+switching), :mod:`.elevation_design` (the elevation controller's setup and the nominal masses);
+the phase names, :class:`ControlOutput` and :class:`Supervisor` (the phase machine with its
+steering laws) are defined here. Every public name is importable from ``kite_gu.core.control``.
 """
 
 from __future__ import annotations
@@ -33,14 +38,14 @@ import math
 from dataclasses import dataclass
 
 from .. import laws
-from ..errors import ConfigError
 from ..estimator import Estimate
 from ..ground_view import ground_view
 from ..params import ControlParams, RetractionParams, SystemParams
 from ..records import builder
 from ..reel_limit import ReelInTable, reel_in_table, scheduled_speed
+from .elevation_design import ElevationDesign, NominalMasses, design_elevation
+from .guidance import TargetGuidance, bearing, side_sign, wrap
 
-_TWO_PI = 2.0 * math.pi
 _HALF_PI = 0.5 * math.pi
 
 # Phases (also the text published on /controller/phase).
@@ -61,130 +66,6 @@ MODE_RECOVER_LOW = "recover_low"
 MODE_RECOVER_HIGH = "recover_high"
 MODE_NEUTRAL = "neutral"
 MODE_PARK = "park"
-
-
-def wrap(a: float) -> float:
-    """Angle wrapped to ``(-pi, pi]``."""
-    return a - _TWO_PI * math.floor((a + math.pi) / _TWO_PI) if not -math.pi < a <= math.pi else a
-
-
-def bearing(theta: float, phi: float, theta_t: float, phi_t: float) -> float:
-    """Velocity angle that points from ``(theta, phi)`` at the target ``(theta_t, phi_t)``
-    (FaZg13): ``atan2((phi_t - phi) cos(theta), theta_t - theta)`` [rad]."""
-    return math.atan2(wrap(phi_t - phi) * math.cos(theta), theta_t - theta)
-
-
-def side_sign(side: str) -> float:
-    if side == "left":
-        return 1.0
-    if side == "right":
-        return -1.0
-    raise ConfigError(f"side must be 'left' or 'right', got {side!r}")
-
-
-# --------------------------------------------------------------------------------------------
-# Traction: target points with switching memory
-# --------------------------------------------------------------------------------------------
-
-
-class TargetGuidance:
-    """Bearing to one of two targets about the wind direction, switched with memory (FaZg13).
-
-    ``target`` is ``+1`` for ``P2 = (phi_W + dphi, theta_t)`` and ``-1`` for ``P1``. A switch
-    starts a turn whose sign is that of the new target (``+1``: ``gamma`` increasing through 0,
-    i.e. upwards when coming from ``gamma < 0``); the error keeps that sign until the heading is
-    within 90 deg of the reference.
-    """
-
-    def __init__(self) -> None:
-        self.target = 1.0
-        self.turn = 0.0
-
-    def reset(self, phi_rel: float, gamma: float) -> None:
-        """Start towards the target the wing is not already past, turning upwards."""
-        self.target = -1.0 if phi_rel > 0.0 else 1.0
-        self.turn = 0.0
-
-    def update(self, phi_rel: float, dphi: float) -> bool:
-        """Switch if the wing passed the active target's azimuth; True on a switch."""
-        if self.target > 0.0 and phi_rel > dphi:
-            self.target, self.turn = -1.0, -1.0
-            return True
-        if self.target < 0.0 and phi_rel < -dphi:
-            self.target, self.turn = 1.0, 1.0
-            return True
-        return False
-
-    def error(self, gamma_ref: float, gamma: float) -> float:
-        """``gamma_ref - gamma``: wrapped, but with the sign of a turn in progress."""
-        e = wrap(gamma_ref - gamma)
-        if self.turn != 0.0:
-            if e * self.turn < 0.0:
-                e += self.turn * _TWO_PI
-            if abs(e) < _HALF_PI:
-                self.turn = 0.0
-        return e
-
-
-# --------------------------------------------------------------------------------------------
-# Elevation controller design: gains, feed-forward and the nominal masses
-# --------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class ElevationDesign:
-    """How the elevation controller is set up (left side; mirrored on the right).
-
-    ``schedule = "scheduled"``: ``K = kappa / C_hat`` with ``C_hat`` the plant gain of
-    Proposition 1 from the measured line force (:func:`kite_gu.core.laws.measured_elevation_gain`),
-    so ``C K`` stays near ``kappa`` at any wind and line length; ``"fixed"``: ``K = k``.
-    ``k`` holds the fixed gains ``K > 0`` [m/rad, m s/rad] (this model's sign) and ``kappa`` the
-    normalized ones [1/s^2, 1/s]; ``kappa_i`` [1/s^3] the integral gain on ``theta_ref - theta``
-    (normalized like ``kappa`` with either schedule: ``delta_I' = -(kappa_i / C_hat) (theta_ref
-    - theta)``), 0 for none.
-    """
-
-    schedule: str
-    k: tuple[float, float]
-    kappa: tuple[float, float]
-    kappa_i: float
-    note: str = ""
-
-
-def design_elevation(params: SystemParams) -> ElevationDesign:
-    """The elevation controller's setup from the configuration (no wind: nothing of the
-    simulated world is read; see :class:`ElevationDesign`)."""
-    rp = params.control.retraction
-    sign = -1.0 if rp.k_sf_convention == "printed" else 1.0
-    k = (sign * rp.k_sf[0], sign * rp.k_sf[1])
-    kappa = (rp.scheduled_gains[0], rp.scheduled_gains[1])
-    note = (
-        f"K = kappa / C_hat, kappa = [{kappa[0]:g}, {kappa[1]:g}], kappa_i = {rp.integral_gain:g}"
-        if rp.elevation_gains == "scheduled"
-        else f"K = [{k[0]:g}, {k[1]:g}] (fixed), kappa_i = {rp.integral_gain:g}"
-    )
-    return ElevationDesign(rp.elevation_gains, k, kappa, rp.integral_gain, note)
-
-
-class NominalMasses:
-    """Masses of the nominal model at line length ``r``: the inertia ``m_i`` of
-    ``eqn:THdd_dyn`` and the weight-carrying ``m_g`` (the wing and the lines' shares, as in
-    ``docs/model.md``) [kg]. The ground unit knows the wing and lines it flies."""
-
-    def __init__(self, params: SystemParams):
-        w, t = params.wing, params.tether
-        self.m = w.mass
-        self.per_m = laws.line_mass(t.n_lines, t.density, t.diameter, 1.0)
-        self.fi, self.fg = t.inertia_mass_fraction, t.gravity_mass_fraction
-        self.span = w.span
-        self.g = params.environment.gravity
-
-    def inertia(self, r: float) -> float:
-        return self.m + self.fi * self.per_m * r
-
-    def gravity(self, r: float) -> float:
-        return self.m + self.fg * self.per_m * r
-
 
 # --------------------------------------------------------------------------------------------
 # Supervisor
