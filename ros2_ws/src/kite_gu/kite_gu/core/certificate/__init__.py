@@ -68,8 +68,8 @@ from typing import Any
 
 import numpy as np
 
-from . import robust as rb
-from .params import ActuatorParams, SystemParams
+from .. import robust as rb
+from ..params import ActuatorParams, SystemParams
 
 #: bisection steps of :func:`decay_rate` and :func:`rho_floor`
 BISECTION_STEPS = 14
@@ -180,7 +180,7 @@ def _where(p: rb.BoxPoint) -> dict[str, float]:
 
 
 def _design(params: SystemParams):
-    from .control import design_elevation
+    from ..control import design_elevation
 
     return design_elevation(params)
 
@@ -281,8 +281,8 @@ def nonlinear_elevation_check(
     (:func:`laws.load_feedforward`). Left out: the line length and the reeling (quasi-static),
     the estimator's other filters, saturations.
     """
-    from . import laws
-    from .control import NominalMasses
+    from .. import laws
+    from ..control import NominalMasses
 
     d = _design(params)
     act: ActuatorParams = params.actuator
