@@ -2,7 +2,7 @@
 # Re-record the committed reference bag, bags/reference/: one short power cycle (line 50 ->
 # 90 m, the paper's wind of 5 m/s at the wing, elevation retraction controller, default seed)
 # through the node graph, zstd-compressed. Run it when the estimator or controller changes on
-# purpose (tests/test_full_cycle.py replays this bag and expects the recorded decisions), and
+# purpose (tests/graph/test_full_cycle.py replays this bag and expects the recorded decisions), and
 # commit the result.
 #
 #   scripts/make_reference_bag.sh

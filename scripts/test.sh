@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # The whole test suite: set-up (idempotent), then ruff lint, ruff format check and pytest.
-# Arguments go to pytest, e.g. `scripts/test.sh -m "not slow" -k core`.
+#   scripts/test.sh            the whole suite (what CI runs, .ci/run)
+#   scripts/test.sh --quick    lint and everything but the graph flights (tests/graph/, marker
+#                              `graph`): the edit loop, a few minutes
+# Other arguments go to pytest, e.g. `scripts/test.sh -m "not slow" -k core`.
 set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -14,6 +17,11 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((RANDOM % 100 + 1))}"
 echo "[test] ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE" >&2
 
 cd "$REPO"
+quick=()
+if [[ "${1:-}" == "--quick" ]]; then
+  shift
+  quick=(-m "not graph")
+fi
 failed=()
 
 echo "[test] ruff check ." >&2
@@ -22,9 +30,9 @@ ruff check . || failed+=("ruff check")
 echo "[test] ruff format --check ." >&2
 ruff format --check . || failed+=("ruff format --check (fix with: ruff format .)")
 
-echo "[test] python -m pytest $*" >&2
+echo "[test] python -m pytest ${quick[*]} $*" >&2
 rc=0
-python -m pytest "$@" || rc=$?
+python -m pytest "${quick[@]}" "$@" || rc=$?
 if [[ $rc -eq 5 ]]; then
   echo "[test] error: pytest collected no tests (exit code 5); that counts as a failure." >&2
   failed+=("pytest (no tests collected)")

@@ -1,6 +1,19 @@
-"""Session-wide checks: the suite runs against the colcon-installed kite_gu package."""
+"""Session-wide set-up: the suite runs against the colcon-installed kite_gu package.
+
+The tests are grouped by unit: ``core/`` (the ROS-free core), ``apps/`` (the in-process tools:
+analysis, reproduction, envelope, scenario options, docs), ``nodes/`` (single node processes and
+the ROS glue) and ``graph/`` (the node graph flown: full cycles, faults, replays, the network
+split, the launcher). Everything under ``graph/`` that flies the graph carries the ``graph``
+marker, which ``scripts/test.sh --quick`` leaves out. ``rosutil`` (next to this file) is the one
+harness for tests that start node processes.
+"""
+
+import sys
+from pathlib import Path
 
 import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # rosutil, for every group
 
 
 def pytest_configure(config: pytest.Config) -> None:

@@ -32,7 +32,7 @@ against 2.54 m/s measured, at 3 m/s). ``K`` covers both readings of the mass in
 ``eqn:GammaDotLawCoeffs1``: the wing's (the paper) and ``m_i(r)`` (the model's inertia, lines
 included).
 
-Result for the defaults (see tests/test_certificate.py), over winds of 3-16 m/s at the wing
+Result for the defaults (see tests/core/test_certificate.py), over winds of 3-16 m/s at the wing
 and 50-150 m of line:
 
 * Over the speeds the schedule flies (:class:`~kite_gu.core.robust.OperatingBox` ``speeds =

@@ -30,7 +30,7 @@ from kite_gu.core.metrics import cycle_metrics
 from kite_gu.core.params import load_params
 from kite_gu.ros import interface as itf
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 REF = REPO / "bags" / "reference"
 REF_BAG = REF / "bag"
 #: CycleMetrics fields newer than the reference run's metrics.json

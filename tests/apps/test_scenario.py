@@ -22,7 +22,7 @@ from kite_gu.core.metrics import CycleMetrics, cycle_metrics, format_table
 from kite_gu.core.params import SystemParams, load_params, to_mapping
 from kite_gu.graph import full_cycle
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 REF_BAG = ROOT / "bags" / "reference" / "bag"
 
 #: a non-default value of each scenario option and the parameters it must set (nothing else)

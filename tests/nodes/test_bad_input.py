@@ -8,7 +8,7 @@ see each other; this process hosts one driver node per domain (its own rclpy con
 a thread). The driver publishes scripted inputs and waits on conditions with timeouts, never
 on fixed sleeps.
 
-What ``tests/test_nodes.py`` and ``tests/test_sim_node.py`` already cover is not repeated:
+What ``tests/nodes/test_nodes.py`` and ``tests/nodes/test_sim_node.py`` already cover is not repeated:
 swapped line-angle names, a drum message with a short position array and a NaN azimuth
 (estimator); a short estimate answered in the ``safe`` phase (controller); a drum message with
 the wrong joint names (reeling); wrong steering name, NaN steering, too long / infinite /

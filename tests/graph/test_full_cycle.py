@@ -2,7 +2,7 @@
 relaunch included), the velocity-angle one one cycle, on a shorter line range (50 -> 110 m:
 about 100 s a cycle instead of 170 s, the graph's time is most of the suite's), every node its
 own process over DDS, recorded to a bag; the bag against the interface doc. The default
-scenario's three cycles are flown in-process (tests/test_control.py) and through the graph by
+scenario's three cycles are flown in-process (tests/core/test_control.py) and through the graph by
 the main job and the reproduction."""
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import pytest
 
 from kite_gu.ros import interface as itf
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "scripts" / "full_cycle.sh"
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]

@@ -12,7 +12,7 @@ import pytest
 from kite_gu import bag as kbag
 from kite_gu.ros import interface as itf
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "scripts" / "full_cycle.sh"
 SHORT = ("--set", "control.supervisor.max_length=90")
 

@@ -1,7 +1,7 @@
 """Every single fault of docs/faults.md, in the paper's scenario (W0 = 5 m/s at the wing,
 reel-in 2.5 m/s, 150 -> 50 m), in traction and in retraction, with each retraction controller:
 the in-process loop (the same FaultInjector as sim_node) completes its cycle without a crash.
-The process faults (kill/stop) need the graph: tests/test_faults_graph.py."""
+The process faults (kill/stop) need the graph: tests/graph/test_faults_graph.py."""
 
 from __future__ import annotations
 

@@ -1,0 +1,15 @@
+"""The node graph flown: every test here but the launcher's own process tests carries the
+``graph`` marker (``scripts/test.sh --quick`` leaves them out)."""
+
+import pytest
+
+NOT_FLOWN = {"test_graph_processes.py"}
+"""modules of this group that start plain Python children, not the graph"""
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    here = __file__.rsplit("/", 1)[0]
+    for item in items:
+        path = str(item.path)
+        if path.startswith(here + "/") and item.path.name not in NOT_FLOWN:
+            item.add_marker(pytest.mark.graph)
