@@ -209,3 +209,33 @@ def test_bad_options_are_refused():
     )
     assert proc.returncode == 2
     assert "--cut-side" in proc.stderr
+
+
+def test_help_is_the_parsers():
+    proc = subprocess.run(["bash", str(SCRIPT), "--help"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    for opt in ("--out", "--cycles", "--cut-at", "--cut-duration", "--cut-side", "--max-sim-time",
+                "--net", "--fastdds-profile", "--capture", "--set"):  # fmt: skip
+        assert opt in proc.stdout, opt
+
+
+def test_the_graph_wait_is_no_weaker_than_the_old_subscriber_counts():
+    """Before the sim starts, gu waits (graph.observe) for the links among the recorder and the
+    control nodes plus the probes' subscriptions: at least the subscriber counts the script
+    waited for before (apps.wait_graph), now with the publishers too."""
+    from kite_gu.graph import netns_split, topology
+
+    argv = netns_split.Run(None, netns_split.Net(0), Path("/x"), None).observe_args()
+    i = argv.index("kite_gu.graph.observe") + 1
+    nodes = [a for a in argv[i:] if not a.startswith("-") and "=" not in a][:4]
+    extra = dict(argv[k + 1].rsplit("=", 1) for k, a in enumerate(argv) if a == "--topic")
+    want = topology.links(nodes)
+    for t, ps in extra.items():
+        p, s = (int(x) for x in ps.split("/"))
+        p0, s0 = want.get(t, (0, 0))
+        want[t] = (p0 + p, s0 + s)
+    old = {"/gu/steering_cmd": 2, "/gu/main_drum_cmd": 2, "/estimator/estimate": 2,
+           "/estimator/wind": 1, "/controller/state": 1, "/reeling/state": 1,
+           "/controller/phase": 5}  # fmt: skip
+    for t, n in old.items():
+        assert want[t][0] >= 1 and want[t][1] >= n, (t, want.get(t))
