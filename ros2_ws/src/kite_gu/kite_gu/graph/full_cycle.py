@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import subprocess
 import sys
 import time
@@ -31,7 +30,14 @@ from kite_gu.core.params import SystemParams, load_params, replace_path, to_mapp
 from kite_gu.graph import topology
 from kite_gu.graph.monitor import Monitor, ProcessFaults, Progress
 from kite_gu.graph.observe import NotConnected, Observer
-from kite_gu.graph.processes import Graph, Interrupted, interrupt_on_signals, python_command
+from kite_gu.graph.processes import (
+    Graph,
+    Interrupted,
+    interrupt_on_signals,
+    isolated_env,
+    join,
+    python_command,
+)
 
 CONNECT_TIMEOUT_S = 60.0
 CONTROL_NODES = ("estimator_node", "controller_node", "reeling_node")
@@ -177,26 +183,6 @@ class Result:
         return self.metrics
 
 
-ISOLATION = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")
-
-
-def isolated_env(env: dict | None = None) -> dict:
-    """The environment of a run: discovery on this machine only, a domain of its own unless
-    ``ROS_DOMAIN_ID`` is set (the one definition of the isolation the scripts and tests use).
-
-    The launcher's own participants (observer, monitor) must be in the same domain: the two
-    :data:`ISOLATION` variables are set in this process's environment too.
-    """
-    env = dict(os.environ if env is None else env)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    if not env.get("ROS_DOMAIN_ID"):
-        env["ROS_DOMAIN_ID"] = str(os.getpid() % 100 + 1)
-    env["PYTHONUNBUFFERED"] = "1"
-    for k in ISOLATION:
-        os.environ[k] = env[k]
-    return env
-
-
 def start_nodes(g: Graph, out: Path, opts: Options) -> list[str]:
     """The recorder and the control nodes (or their container); the names started."""
     config = f"config:={out / 'params.yaml'}"
@@ -235,7 +221,9 @@ def run(
     say = say or _say
     p = sc.params
     cycles = p.control.supervisor.cycles
-    with Graph(out / "logs", env=isolated_env(env), say=say) as g:
+    env = isolated_env(env=env)
+    join(env)
+    with Graph(out / "logs", env=env, say=say) as g:
         nodes = start_nodes(g, out, opts)
         try:
             with Observer("full_cycle_observer") as obs:

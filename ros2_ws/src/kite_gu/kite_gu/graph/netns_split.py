@@ -54,11 +54,11 @@ from pathlib import Path
 
 from kite_gu.apps import run_params
 from kite_gu.graph import netns_probe, topology
-from kite_gu.graph.full_cycle import isolated_env
 from kite_gu.graph.processes import (
     Graph,
     Interrupted,
     interrupt_on_signals,
+    isolated_env,
     node_command,
     python_command,
 )

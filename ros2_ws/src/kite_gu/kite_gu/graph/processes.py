@@ -58,6 +58,32 @@ def interrupt_on_signals() -> Iterator[None]:
             signal.signal(s, h)
 
 
+ISOLATION = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")
+"""what keeps a run's DDS traffic to itself: discovery on this machine, a domain of its own"""
+
+
+def isolated_env(domain: int | None = None, env: Mapping[str, str] | None = None) -> dict:
+    """The environment of a run (the one definition the scripts, the jobs and the tests use):
+    discovery on this machine only (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``), the domain
+    ``domain``, else ``ROS_DOMAIN_ID`` if set, else one from this process's id; unbuffered
+    Python output. ``env`` defaults to this process's environment, which is not changed."""
+    out = dict(os.environ if env is None else env)
+    out["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    if domain is not None:
+        out["ROS_DOMAIN_ID"] = str(int(domain))
+    elif not out.get("ROS_DOMAIN_ID"):
+        out["ROS_DOMAIN_ID"] = str(os.getpid() % 100 + 1)
+    out["PYTHONUNBUFFERED"] = "1"
+    return out
+
+
+def join(env: Mapping[str, str]) -> None:
+    """Put this process in the run of ``env``: the launcher's own participants (observer,
+    monitor) must be in the same domain, with the same discovery range, as its nodes."""
+    for k in ISOLATION:
+        os.environ[k] = env[k]
+
+
 def node_command(name: str) -> list[str]:
     """The command that runs node executable ``name`` of the package: ``ros2 run`` where a
     ``ros2`` command exists, else the installed executable (what ``ros2 run`` would exec)."""

@@ -20,9 +20,8 @@ import sys
 from pathlib import Path
 
 from kite_gu.apps import replay_check
-from kite_gu.graph.full_cycle import isolated_env
 from kite_gu.graph.observe import NotConnected, Observer
-from kite_gu.graph.processes import Graph, Interrupted, interrupt_on_signals
+from kite_gu.graph.processes import Graph, Interrupted, interrupt_on_signals, isolated_env, join
 from kite_gu.ros import interface as itf
 
 RECORDED = (itf.ESTIMATE, itf.STEERING_CMD, itf.CONTROLLER_STATE, itf.PHASE, itf.CLOCK)
@@ -63,7 +62,9 @@ def run(bag: Path, params: Path, out: Path, rate: float, env: dict | None = None
     code (0: every sample went out), or 2 when the graph does not come up."""
     config = f"config:={params}"
     topics = "[" + ", ".join(f'"{t}"' for t in RECORDED) + "]"
-    with Graph(out / "logs", env=isolated_env(env), say=_say) as g:
+    env = isolated_env(env=env)
+    join(env)
+    with Graph(out / "logs", env=env, say=_say) as g:
         rec = ["-p", f"output:={out / 'replayed'}", "-p", f"topics:={topics}"]
         g.start_node("recorder_node", rec)
         for n in ("estimator_node", "controller_node"):
