@@ -60,6 +60,7 @@ def probe(args: argparse.Namespace) -> int:
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import Vector3Stamped
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.serialization import deserialize_message
     from rosgraph_msgs.msg import Clock
@@ -162,9 +163,15 @@ def probe(args: argparse.Namespace) -> int:
     signal.signal(signal.SIGINT, on_signal)
     unseen = set(args.expect_node)
     next_status = 0.0
+    # One executor for the node's lifetime: rclpy.spin_once(node) adds and removes the node on
+    # every call, which rebuilds the wait set for each message; on a loaded machine the probe
+    # then fell more than a second behind a graph flying at 2-2.5x real time, and the wall
+    # times it logs (the gaps over the cut) were those of its backlog.
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     try:
         while rclpy.ok() and not stop["now"]:
-            rclpy.spin_once(node, timeout_sec=0.01)
+            executor.spin_once(timeout_sec=0.01)
             now = time.time()
             if unseen:
                 for n in set(node.get_node_names()) & unseen:
@@ -182,6 +189,7 @@ def probe(args: argparse.Namespace) -> int:
         open_gap = {t: now - rec[0] for t, rec in last.items() if now - rec[0] > args.gap}
         emit("end", counts=counts, open_gap=open_gap, sim=state["sim"])
         out.close()
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
