@@ -118,9 +118,23 @@ class Graph:
         the environment of every process (default: this process's)
     say : callable, optional
         where the launcher's own lines go (default: stderr with a ``[graph]`` prefix)
+    new_session : bool, optional
+        each process in a session of its own (default), else in a process group of its own
+        within the launcher's session. Either way a Ctrl-C on the terminal reaches only the
+        launcher. On Linux a session is also a scheduling group (autogroup: a loaded machine's
+        CPU is shared between sessions first), so in their own sessions the run's processes
+        together get more of it, each as much as any other session; False keeps them in the
+        launcher's group, sharing its part as a shell script's background jobs did.
     """
 
-    def __init__(self, logs: Path | None, env: Mapping[str, str] | None = None, say=None):
+    def __init__(
+        self,
+        logs: Path | None,
+        env: Mapping[str, str] | None = None,
+        say=None,
+        new_session: bool = True,
+    ):
+        self.new_session = new_session
         self.logs = Path(logs) if logs is not None else None
         if self.logs is not None:
             self.logs.mkdir(parents=True, exist_ok=True)
@@ -181,7 +195,8 @@ class Graph:
                 env=env,
                 # its own process group: a Ctrl-C on the terminal reaches the launcher only,
                 # which then stops everything in order
-                start_new_session=True,
+                start_new_session=self.new_session,
+                preexec_fn=None if self.new_session else os.setpgrp,
             )
         finally:
             if out is not subprocess.DEVNULL:
