@@ -540,7 +540,9 @@ def run(args: argparse.Namespace, out: Path) -> int:
     """Set up, fly, tear down, report: the exit code."""
     net = Net(os.getpid(), args.net)
     try:
-        with net, Graph(out / "logs", env=os.environ, say=say) as g:
+        # the processes share the launcher's scheduling group (as the bash script's jobs did):
+        # in sessions of their own the graph flies faster than the probes can listen
+        with net, Graph(out / "logs", env=os.environ, say=say, new_session=False) as g:
             r = Run(g, net, out, args)
             try:
                 net.create()
