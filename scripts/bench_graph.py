@@ -1,0 +1,98 @@
+#!/usr/bin/env python3
+"""The node graph's speed, this tree against another revision, side by side in one run.
+
+    python scripts/bench_graph.py [--base REV] [--rounds N] [--out DIR] [-- FULL_CYCLE_OPTIONS]
+
+Checks REV (default: HEAD~1) out into a git worktree under DIR (its own colcon build, this
+tree's venv), then flies ``scripts/full_cycle.sh`` of both trees alternately, N rounds each
+(default 3; one power cycle of the default scenario unless options are given), and prints per
+run the real-time factor (sim seconds per wall second, sim_node's own figure from the bag's
+last diagnostics), the missed deadlines and the messages recorded, then the median of each side
+and their ratio. Alternating, so a change of the machine's load hits both alike. Only a
+benchmark: it prints ratios, it asserts nothing. The worktree is removed at the end.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def sh(*cmd: str, cwd: Path | None = None, env: dict | None = None) -> str:
+    return subprocess.run(
+        cmd, cwd=cwd, env=env, check=True, capture_output=True, text=True
+    ).stdout.strip()
+
+
+def fly(tree: Path, out: Path, options: list[str]) -> dict:
+    env = dict(os.environ, KITE_VENV=str(REPO / ".venv"))
+    env.pop("ROS_DOMAIN_ID", None)  # each run picks its own
+    proc = subprocess.run(
+        ["bash", str(tree / "scripts" / "full_cycle.sh"), "--out", str(out), *options],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    m = json.loads((out / "metrics.json").read_text()) if (out / "metrics.json").exists() else {}
+    from kite_gu import bag as kbag
+
+    counts = kbag.topic_counts(out / "bag") if (out / "bag").exists() else {}
+    return {
+        "exit": proc.returncode,
+        "rtf": float(m.get("sim_node", {}).get("real_time_factor", "nan")),
+        "missed": m.get("missed_deadlines"),
+        "messages": sum(counts.values()),
+    }
+
+
+def main() -> int:
+    argv = sys.argv[1:]
+    extra: list[str] = []
+    if "--" in argv:
+        i = argv.index("--")
+        argv, extra = argv[:i], argv[i + 1 :]
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--base", default="HEAD~1", help="the revision to compare with")
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--out", type=Path, help="where the runs go (default: a temporary dir)")
+    args = ap.parse_args(argv)
+    options = extra or ["--cycles", "1"]
+    out = args.out or Path(tempfile.mkdtemp(prefix="bench_graph_"))
+    out.mkdir(parents=True, exist_ok=True)
+    rev = sh("git", "rev-parse", "--short", args.base, cwd=REPO)
+    base = out / f"tree_{rev}"
+    sh("git", "worktree", "add", "--detach", str(base), rev, cwd=REPO)
+    try:
+        env = dict(os.environ, KITE_VENV=str(REPO / ".venv"))
+        subprocess.run(["bash", str(base / "scripts" / "setup.sh")], env=env, check=True)
+        rows: dict[str, list[dict]] = {"base": [], "this": []}
+        for k in range(args.rounds):
+            for side, tree in (("base", base), ("this", REPO)):
+                r = fly(tree, out / f"{side}_{k}", options)
+                rows[side].append(r)
+                print(
+                    f"round {k + 1} {side:4} ({rev if side == 'base' else 'this tree'}): "
+                    f"{r['rtf']:.2f}x real time, exit {r['exit']}, missed deadlines "
+                    f"{r['missed']}, {r['messages']} messages",
+                    flush=True,
+                )
+        med = {s: statistics.median(r["rtf"] for r in rows[s]) for s in rows}
+        print(
+            f"median: base {med['base']:.2f}x, this tree {med['this']:.2f}x, "
+            f"ratio {med['this'] / med['base']:.2f} (options: {' '.join(options)})"
+        )
+    finally:
+        subprocess.run(["git", "worktree", "remove", "--force", str(base)], cwd=REPO, check=False)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
