@@ -56,8 +56,8 @@ from std_msgs.msg import String
 from kite_gu.core import control as ctl
 from kite_gu.core.params import load_params, replace_path, to_mapping
 from kite_gu.core.reeling import Reeling
-from kite_gu.nodes.estimator_node import estimate_from_message
 from kite_gu.ros import interface as itf
+from kite_gu.ros.codecs import estimate_from_message
 from kite_gu.ros.node_base import default_config_path
 
 pytestmark = pytest.mark.integration

@@ -1,4 +1,5 @@
-"""kite_gu.ros.fastmsg and the fast paths of estimator_node, controller_node and reeling_node.
+"""kite_gu.ros.fastmsg, kite_gu.ros.codecs and the fast paths of estimator_node,
+controller_node and reeling_node.
 
 The fast paths publish patched serialized templates and read raw bytes; here everything they
 produce is decoded with ``rclpy.serialization.deserialize_message`` and compared field by
@@ -25,7 +26,7 @@ from kite_gu.core.estimator import Estimate
 from kite_gu.nodes import controller_node as cn
 from kite_gu.nodes import estimator_node as en
 from kite_gu.nodes import reeling_node as rn
-from kite_gu.ros import fastmsg
+from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 
 N_EST = len(itf.ESTIMATE_NAMES)
@@ -373,9 +374,9 @@ def test_estimator_fast_path_publishes_what_the_slow_path_does(ros):
     assert len(est) == len(wind) == len(seen)
     assert all(isinstance(x, bytes) for x in fast.pub_est.sent + fast.pub_wind.sent)
     for (t, e), m, w in zip(seen, est, wind, strict=True):
-        assert_same_joint_state(m, en.estimate_message(e))
-        assert_same_vector(w, en.wind_message(t, e))
-        assert_same_estimate(en.estimate_from_message(m), e)
+        assert_same_joint_state(m, codecs.estimate_message(e))
+        assert_same_vector(w, codecs.wind_message(t, e))
+        assert_same_estimate(codecs.estimate_from_message(m), e)
     for a, b in zip(est, slow.pub_est.decoded(JointState), strict=True):
         assert_same_joint_state(a, b)
     assert any(m.header.frame_id for m in est)  # rejected inputs were listed
@@ -482,7 +483,7 @@ def test_controller_fast_path_publishes_what_the_slow_path_does(ros):
         assert_same_joint_state(cmd, want)
         if out is not None:
             state = next(states_left)
-            assert_same_joint_state(state, cn.state_message(out, t))
+            assert_same_joint_state(state, codecs.controller_state_message(out, t))
             modes.add(state.header.frame_id)
     assert next(states_left, None) is None
     assert len(modes) > 1, modes
@@ -548,7 +549,7 @@ def test_reeling_fast_path_publishes_what_the_slow_path_does(ros):
         want = itf.joint_state(t, itf.MAIN_DRUM_NAMES, effort=[torque])
         want.header.frame_id = fastmsg.source_id("reeling_node")  # the command's source
         assert_same_joint_state(cmd, want)
-        assert_same_joint_state(state, rn.state_message(out, t))
+        assert_same_joint_state(state, codecs.reeling_state_message(out, t))
         modes.add(state.header.frame_id)
     assert {"optimal", "hold_last", "reel_in_speed", "hold"} <= modes, modes
     fast.destroy_node()
@@ -596,8 +597,8 @@ def test_when_connected_waits_for_the_partner_or_the_timeout(ros):
     pub = a.create_publisher(JointState, topic, itf.STREAM_QOS)
     lonely = a.create_publisher(JointState, topic + "_lonely", itf.STREAM_QOS)
     started = []
-    timer = fastmsg.when_connected(a, pub, answer, lambda: started.append("pub"), period=0.01)
-    fastmsg.when_connected(
+    timer = connect.when_connected(a, pub, answer, lambda: started.append("pub"), period=0.01)
+    connect.when_connected(
         a, lonely, answer, lambda: started.append("lonely"), timeout=0.3, period=0.01
     )
     assert timer is not None and started == []
@@ -622,9 +623,9 @@ def test_when_connected_waits_for_the_partner_or_the_timeout(ros):
         started == ["lonely", "pub"] and timer.is_canceled() and pub.get_subscription_count() == 2
     )
     # connected already: at once, no timer; without sim time: at once
-    assert fastmsg.when_connected(a, pub, answer, lambda: started.append("now")) is None
+    assert connect.when_connected(a, pub, answer, lambda: started.append("now")) is None
     wall_pub = wall.create_publisher(JointState, topic + "_wall", itf.STREAM_QOS)
-    assert fastmsg.when_connected(wall, wall_pub, answer, lambda: started.append("w")) is None
+    assert connect.when_connected(wall, wall_pub, answer, lambda: started.append("w")) is None
     assert started[-2:] == ["now", "w"]
     ex.shutdown()
     for n in (a, other, partner, wall):

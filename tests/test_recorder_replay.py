@@ -500,7 +500,8 @@ def test_lockstep_order_puts_samples_in_stamp_order_with_the_simulators_topic_or
     released first; samples of one stamp in interface.SENSOR_ORDER; times never go back."""
     from rclpy.serialization import serialize_message
 
-    from kite_gu.nodes.replay_node import _in_stamp_order, header_stamp_ns
+    from kite_gu.nodes.replay_node import _in_stamp_order
+    from kite_gu.ros.fastmsg import header_stamp_ns
 
     class Conn:
         def __init__(self, topic):

@@ -441,16 +441,16 @@ def test_realtime_mode_steps_without_commands():
 def test_wire_templates_decode_like_messages():
     from rclpy.serialization import deserialize_message
 
-    from kite_gu.nodes import sim_node as sn
+    from kite_gu.ros import codecs
 
-    w = sn._Wire(sn._joint_template(itf.DRUM_NAMES, 3), [(0, 3), (3, 3), (6, 3)])
+    w = codecs.drums_wire()
     data = w.encode(12, 340_000_000, (1.0, 2.0, 3.0), (-0.5, 0.0, 0.5), (99.0, math.nan, 1e-9))
     m = deserialize_message(data, JointState)
     assert itf.stamp_ns(m.header.stamp) == 12_340_000_000
     assert list(m.name) == list(itf.DRUM_NAMES)
     assert list(m.position) == [1.0, 2.0, 3.0] and list(m.velocity) == [-0.5, 0.0, 0.5]
     assert m.effort[0] == 99.0 and math.isnan(m.effort[1]) and m.effort[2] == 1e-9
-    w = sn._Wire(sn._odom_template(), [(0, 3), (3, 3)])
+    w = codecs.odom_wire()
     o = deserialize_message(w.encode(0, 5, (1.0, 2.0, 3.0), (4.0, 5.0, 6.0)), Odometry)
     assert (o.header.frame_id, o.child_frame_id, o.header.stamp.nanosec) == ("gu", "kite", 5)
     assert (o.pose.pose.position.z, o.twist.twist.linear.x, o.pose.pose.orientation.w) == (
@@ -465,7 +465,7 @@ def test_parse_joint_state_matches_the_decoder():
 
     from rclpy.serialization import serialize_message
 
-    from kite_gu.nodes.sim_node import parse_joint_state
+    from kite_gu.ros.fastmsg import parse_joint_state
 
     rng = random.Random(3)
     for _ in range(300):

@@ -11,10 +11,10 @@ The elevation controller's design (gains, ``delta_eq`` schedule) is computed at 
 configuration (the controller's model of the wing, ``config``); a configuration without a
 static position at the design point is refused at start.
 
-Speed (kite_gu.ros.fastmsg): the estimate is read from its raw bytes when it has the layout
-estimator_node publishes; anything else is decoded in full and checked as before. The
-steering command and the state are serialized templates (one per mode for the state) with
-the stamp and values patched in place, published as bytes.
+Speed (kite_gu.ros.fastmsg, the layouts in kite_gu.ros.codecs): the estimate is read from its
+raw bytes when it has the layout estimator_node publishes; anything else is decoded in full
+and checked as before. The steering command and the state are serialized templates (one per
+mode for the state) with the stamp and values patched in place, published as bytes.
 
 Lost input (``control.supervisor.input_timeout_wall``, wall clock): when no estimate arrives
 for that long, even with sim time standing still (a stopped estimator, a cut link), the node
@@ -29,7 +29,7 @@ kill:controller_node@T``).
 
 Start-up in lockstep (``use_sim_time``): ``/estimator/estimate`` is subscribed once
 ``/gu/steering_cmd`` is matched to the ground unit (a subscriber that publishes
-``/gu/line_angles``), at most 10 s after start (``fastmsg.when_connected``).
+``/gu/line_angles``), at most 10 s after start (``connect.when_connected``).
 """
 
 from __future__ import annotations
@@ -45,49 +45,11 @@ from std_msgs.msg import Float64, String
 from kite_gu.core import control as ctl
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.estimator import Estimate
-from kite_gu.nodes.estimator_node import (
-    ESTIMATE_READER,
-    estimate_from_arrays,
-    estimate_from_message,
-)
-from kite_gu.ros import fastmsg
+from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
 
-_N_STATE = len(itf.CONTROLLER_NAMES)
 _INFS = (math.inf, -math.inf)
-
-
-def state_values(out: ctl.ControlOutput) -> tuple[float, ...]:
-    """``/controller/state`` positions (``interface.CONTROLLER_NAMES``) of a control step."""
-    return (
-        out.delta_ref,
-        out.gamma_ref,
-        out.error,
-        out.theta_ref,
-        out.target_phi,
-        out.target_theta,
-        out.side,
-        float(out.cycle),
-        out.feedforward,
-        out.k1,
-        out.k2,
-        float(ctl.PHASES.index(out.phase)),
-        out.reel_in_scale,
-        out.reel_in_speed,
-        out.integral,
-    )
-
-
-def state_message(out: ctl.ControlOutput, t: float) -> JointState:
-    """``/controller/state`` at ``t`` [s] as a message (the mode in ``header.frame_id``)."""
-    msg = itf.joint_state(t, itf.CONTROLLER_NAMES, state_values(out))
-    msg.header.frame_id = out.mode
-    return msg
-
-
-def _state_wire(mode: str) -> fastmsg.Wire:
-    return fastmsg.joint_wire(itf.CONTROLLER_NAMES, mode, position=_N_STATE)
 
 
 class ControllerNode(KiteNode):
@@ -106,10 +68,8 @@ class ControllerNode(KiteNode):
         self._scale = math.nan
         self._speed = math.nan
         # header.frame_id: this process as the command's source (sim_node arbitrates)
-        self._cmd_wire = fastmsg.joint_wire(
-            itf.STEERING_NAMES, fastmsg.source_id(self.get_name()), position=1
-        )
-        self._state_wires = fastmsg.WireCache(_state_wire)
+        self._cmd_wire = codecs.steering_cmd_wire(fastmsg.source_id(self.get_name()))
+        self._state_wires = fastmsg.WireCache(codecs.controller_state_wire)
         self._phase = ""
         self._publish_phase(self.sup.phase)
         self.last: ctl.ControlOutput | None = None
@@ -119,7 +79,7 @@ class ControllerNode(KiteNode):
         self._safe_timer = None
         self.watch_input(itf.ESTIMATE, self.params.control.supervisor.input_timeout_wall)
         # in lockstep, the estimates once the command reaches the ground unit
-        self._start_timer = fastmsg.when_connected(
+        self._start_timer = connect.when_connected(
             self, self.pub_cmd, itf.LINE_ANGLES, self._subscribe_inputs
         )
 
@@ -213,11 +173,11 @@ class ControllerNode(KiteNode):
     def _on_estimate(self, data: bytes) -> None:
         self.fed(itf.ESTIMATE)
         self._pending = fastmsg.read_stamp(data)  # answered neutral if the step fails
-        r = ESTIMATE_READER.read(data)
+        r = codecs.ESTIMATE_READER.read(data)
         if r is None:
             return self._on_estimate_slow(data)
         sec, nsec, frame_id, p, v, a = r
-        self._control(sec, nsec, estimate_from_arrays(sec + nsec * 1e-9, frame_id, p, v, a))
+        self._control(sec, nsec, codecs.estimate_from_arrays(sec + nsec * 1e-9, frame_id, p, v, a))
 
     def _on_estimate_slow(self, data: bytes) -> None:
         """Anything the fast reader does not take: the full decoder and the checks."""
@@ -225,7 +185,7 @@ class ControllerNode(KiteNode):
             msg = deserialize_message(data, JointState)
         except Exception:  # noqa: BLE001 - whatever the decoder refuses is malformed
             msg = None
-        est = estimate_from_message(msg) if msg is not None else None
+        est = codecs.estimate_from_message(msg) if msg is not None else None
         if est is None:
             self.count("rejected estimates")
             self.diag_message = "rejected a malformed estimate"
@@ -268,9 +228,10 @@ class ControllerNode(KiteNode):
         self._send(sec, nsec, out.delta_ref)
         w = self._state_wires.get(out.mode)
         if w is None:
-            self.pub_state.publish(state_message(out, est.t))
+            self.pub_state.publish(codecs.controller_state_message(out, est.t))
         else:
-            self.pub_state.publish(w.encode(*fastmsg.split_stamp(est.t), state_values(out)))
+            values = codecs.controller_state_values(out)
+            self.pub_state.publish(w.encode(*fastmsg.split_stamp(est.t), values))
         self.count("commands")
         if out.phase == ctl.SAFE:
             self.diag_level, self.diag_message = 1, "safe: estimate invalid"

@@ -12,22 +12,21 @@ Malformed messages (wrong joint names or array lengths) are refused, counted and
 ``/diagnostics``; non-finite values reach the core, which rejects and flags them (the
 estimate's ``valid`` and ``*_ok`` flags say so).
 
-Speed (kite_gu.ros.fastmsg): ``/gu/line_angles`` and ``/gu/drums`` are read from their raw
-bytes when they have the layout sim_node (and any standard publisher of the same content)
-sends; anything else is decoded in full and checked by ``interface.check_joint_state`` as
-before. Both outputs are serialized templates with the stamp and values patched in place
-(one template per ``frame_id``), published as bytes: they decode to the messages
-:func:`estimate_message` and :func:`wind_message` build.
+Speed (kite_gu.ros.fastmsg, the layouts in kite_gu.ros.codecs): ``/gu/line_angles`` and
+``/gu/drums`` are read from their raw bytes when they have the layout sim_node (and any
+standard publisher of the same content) sends; anything else is decoded in full and checked by
+``interface.check_joint_state`` as before. Both outputs are serialized templates with the stamp
+and values patched in place (one template per ``frame_id``), published as bytes: they decode
+to the messages ``codecs.estimate_message`` and ``codecs.wind_message`` build.
 
 Start-up in lockstep (``use_sim_time``): the sensor topics are subscribed once
 ``/estimator/estimate`` is matched to the controller (a subscriber that publishes
-``/gu/steering_cmd``), at most 10 s after start (``fastmsg.when_connected``): sim_node waits
+``/gu/steering_cmd``), at most 10 s after start (``connect.when_connected``): sim_node waits
 for these subscriptions, so the first estimates cannot be lost to discovery.
 """
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 
@@ -45,119 +44,15 @@ from kite_gu.core.sensors import (
     LoadCellSample,
     Measurements,
 )
-from kite_gu.ros import fastmsg
+from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
-
-_N = len(itf.ESTIMATE_NAMES)
-_NAN_TAIL = [math.nan] * (_N - 3)
-
-
-def estimate_arrays(e: Estimate) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
-    """Position (all names), velocity and effort (the first three names) of an estimate."""
-    flags = (e.valid, e.traction_valid, e.angles_ok, e.drums_ok, e.load_cell_ok, e.anemometer_ok)
-    position = (
-        e.phi,
-        e.theta,
-        e.r,
-        e.gamma,
-        e.gamma_r,
-        e.c,
-        e.phi_w,
-        e.phi_w_anemometer,
-        e.phi_w_traction,
-        e.wind_speed_anemometer,
-        e.wind_speed_traction,
-        e.wind_speed,
-        e.line_force,
-        *(1.0 if f else 0.0 for f in flags),
-    )
-    return position, (e.phi_dot, e.theta_dot, e.r_dot), (e.phi_ddot, e.theta_ddot, e.r_ddot)
-
-
-def estimate_message(e: Estimate) -> JointState:
-    """``/estimator/estimate`` of an :class:`Estimate` (names ``interface.ESTIMATE_NAMES``)."""
-    position, rates, accelerations = estimate_arrays(e)
-    velocity = list(rates) + _NAN_TAIL
-    effort = list(accelerations) + _NAN_TAIL
-    msg = itf.joint_state(e.t, itf.ESTIMATE_NAMES, position, velocity, effort)
-    msg.header.frame_id = ",".join(e.rejected)
-    return msg
-
-
-def estimate_from_arrays(
-    t: float, frame_id: str, p: tuple[float, ...], v: tuple[float, ...], a: tuple[float, ...]
-) -> Estimate:
-    """The :class:`Estimate` of checked ``/estimator/estimate`` content (stamp ``t`` [s])."""
-    return Estimate(
-        t,
-        p[0],
-        p[1],
-        p[2],
-        v[0],
-        v[1],
-        v[2],
-        a[0],
-        a[1],
-        a[2],
-        p[3],
-        p[4],
-        p[5],
-        p[6],
-        p[7],
-        p[8],
-        p[9],
-        p[10],
-        p[11],
-        p[12],
-        p[14] > 0.5,
-        p[15] > 0.5,
-        p[16] > 0.5,
-        p[17] > 0.5,
-        p[18] > 0.5,
-        tuple(x for x in frame_id.split(",") if x) if frame_id else (),
-        p[13] > 0.5,
-    )
-
-
-def estimate_from_message(msg: JointState) -> Estimate | None:
-    """Inverse of :func:`estimate_message`; ``None`` if the message is malformed."""
-    c = itf.check_joint_state(
-        msg, itf.ESTIMATE_NAMES, need_position=True, need_velocity=True, need_effort=True
-    )
-    if not c.ok:
-        return None
-    return estimate_from_arrays(c.t, msg.header.frame_id, c.position, c.velocity, c.effort)
-
-
-#: Reads ``/estimator/estimate`` as :func:`estimate_message` lays it out (any ``frame_id``).
-ESTIMATE_READER = fastmsg.JointReader(itf.ESTIMATE_NAMES, (_N, _N, _N))
-
-
-def estimated_wind(e: Estimate) -> tuple[float, float, float]:
-    """Horizontal wind velocity at the wing [m/s] in G: the selected direction and speed."""
-    speed = e.wind_speed
-    return speed * math.cos(e.phi_w), speed * math.sin(e.phi_w), 0.0
-
-
-def wind_message(t: float, e: Estimate) -> Vector3Stamped:
-    """``/estimator/wind`` at ``t`` [s] of an estimate."""
-    w = Vector3Stamped()
-    w.header.stamp = itf.to_time(t)
-    w.header.frame_id = "gu"
-    w.vector.x, w.vector.y, w.vector.z = estimated_wind(e)
-    return w
-
-
-def _estimate_wire(frame_id: str) -> fastmsg.Wire:
-    return fastmsg.joint_wire(itf.ESTIMATE_NAMES, frame_id, position=_N, velocity=3, effort=3)
-
 
 #: stamps waiting for their partner before an incomplete one is estimated anyway
 MAX_PENDING = 5
 
-_ANGLES = fastmsg.JointReader(itf.LINE_ANGLE_NAMES, (2, 0, 0))
-_DRUMS = fastmsg.JointReader(itf.DRUM_NAMES, (3, 3, 3))
+_ANGLES = codecs.LINE_ANGLES_READER
+_DRUMS = codecs.DRUMS_READER
 
 
 class EstimatorNode(KiteNode):
@@ -177,12 +72,12 @@ class EstimatorNode(KiteNode):
         self._last_ns = -1
         self.pub_est = self.create_publisher(JointState, itf.ESTIMATE, itf.STREAM_QOS)
         self.pub_wind = self.create_publisher(Vector3Stamped, itf.ESTIMATED_WIND, itf.STREAM_QOS)
-        self._est_wires = fastmsg.WireCache(_estimate_wire)
-        self._wind_wire = fastmsg.Wire(fastmsg.vector_template("gu"), [(0, 3)])
+        self._est_wires = fastmsg.WireCache(codecs.estimate_wire)
+        self._wind_wire = codecs.vector_wire("gu")
         self.create_subscription(String, itf.PHASE, self.guarded(self._on_phase), itf.LATCHED_QOS)
         self.last: Estimate | None = None
         # in lockstep, the sensor inputs once the estimate reaches the controller
-        self._start_timer = fastmsg.when_connected(
+        self._start_timer = connect.when_connected(
             self, self.pub_est, itf.STEERING_CMD, self._subscribe_inputs
         )
 
@@ -220,9 +115,7 @@ class EstimatorNode(KiteNode):
         self.phase = msg.data
 
     def _on_wind(self, msg: Vector3Stamped) -> None:
-        t = itf.from_time(msg.header.stamp)
-        u, v = msg.vector.x, msg.vector.y
-        self._wind.append(AnemometerSample(t, math.hypot(u, v), math.atan2(v, u)))
+        self._wind.append(codecs.anemometer_sample(msg))
         self.count("wind")
 
     def _on_angles(self, data: bytes) -> None:
@@ -333,12 +226,12 @@ class EstimatorNode(KiteNode):
         self.last = e
         w = self._est_wires.get(",".join(e.rejected))
         if w is None:
-            self.pub_est.publish(estimate_message(e))
+            self.pub_est.publish(codecs.estimate_message(e))
         else:
             sec, nsec = fastmsg.split_stamp(e.t)
-            self.pub_est.publish(w.encode(sec, nsec, *estimate_arrays(e)))
+            self.pub_est.publish(w.encode(sec, nsec, *codecs.estimate_arrays(e)))
         sec, nsec = fastmsg.split_stamp(t)
-        self.pub_wind.publish(self._wind_wire.encode(sec, nsec, estimated_wind(e)))
+        self.pub_wind.publish(self._wind_wire.encode(sec, nsec, codecs.estimated_wind(e)))
         self.count("updates")
         if not e.valid:
             self.count("invalid_estimates")

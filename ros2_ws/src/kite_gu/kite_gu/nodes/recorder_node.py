@@ -44,68 +44,20 @@ closed chunks on disk), ``chunks`` and ``clock`` (latest sim time [s]).
 
 from __future__ import annotations
 
-import struct
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from kite_gu import bag as kbag
 from kite_gu.ros import interface as itf
-from kite_gu.ros.node_base import KiteNode, run_node
+from kite_gu.ros.codecs import clock_ns
+from kite_gu.ros.node_base import KiteNode, declare, read_only_guard, run_node
 
 NAME = "recorder_node"
-
-
-# ------------------------------------------------------------------------------ parameters
-def declare(node, name: str, default: Any, description: str) -> Any:
-    """Declare a read-at-start parameter and return its value.
-
-    ``default`` fixes the kind: ``list`` (string array, ``[]`` or unset = empty), ``float``
-    (an integer value is accepted), ``bool``, ``int`` or ``str``. A value of the wrong kind
-    raises ``SystemExit(2)`` with a message naming the parameter.
-    """
-    desc = ParameterDescriptor(description=description, read_only=False)
-    if isinstance(default, list):
-        p = node.declare_parameter(name, Parameter.Type.STRING_ARRAY, desc)
-        value = p.value
-        return list(value) if value else list(default)
-    if isinstance(default, float):
-        desc.dynamic_typing = True
-        value = node.declare_parameter(name, default, desc).value
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise SystemExit(node._fatal(f"parameter {name}: need a number, got {value!r}"))
-        return float(value)
-    try:
-        return node.declare_parameter(name, default, desc).value
-    except Exception as exc:  # noqa: BLE001 - rclpy raises InvalidParameterTypeException
-        raise SystemExit(node._fatal(f"parameter {name}: {exc}")) from None
-
-
-def read_only_guard(names: set[str]):
-    """An on-set-parameters callback refusing changes of ``names`` at run time."""
-
-    def guard(changes) -> SetParametersResult:
-        for p in changes:
-            if p.name in names:
-                return SetParametersResult(
-                    successful=False, reason=f"{p.name} is read at start only"
-                )
-        return SetParametersResult(successful=True)
-
-    return guard
-
-
-def clock_ns(data: bytes) -> int:
-    """Sim time [ns] of a serialized ``rosgraph_msgs/Clock`` (CDR: 4-byte header, then
-    ``int32 sec``, ``uint32 nanosec``)."""
-    sec, nsec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
-    return sec * 1_000_000_000 + nsec
 
 
 def _bag_qos(q) -> Any:

@@ -11,14 +11,14 @@ command is bounded and slew-rate limited by the core; a malformed message is ref
 answered with the last command (the drum is never handed a NaN). ``/reeling/state`` carries the
 torque, the speed reference and the unbounded torque (the mode in ``header.frame_id``).
 
-Speed (kite_gu.ros.fastmsg): ``/gu/drums`` is read from its raw bytes when it has the layout
-sim_node publishes; anything else is decoded in full and checked as before. The command and
-the state are serialized templates (one per mode for the state) with the stamp and values
-patched in place, published as bytes.
+Speed (kite_gu.ros.fastmsg, the layouts in kite_gu.ros.codecs): ``/gu/drums`` is read from its
+raw bytes when it has the layout sim_node publishes; anything else is decoded in full and
+checked as before. The command and the state are serialized templates (one per mode for the
+state) with the stamp and values patched in place, published as bytes.
 
 Start-up in lockstep (``use_sim_time``): ``/gu/drums`` is subscribed once
 ``/gu/main_drum_cmd`` is matched to the ground unit (a subscriber that publishes
-``/gu/drums``), at most 10 s after start (``fastmsg.when_connected``): sim_node waits for
+``/gu/drums``), at most 10 s after start (``connect.when_connected``): sim_node waits for
 this subscription, so the first commands cannot be lost to discovery.
 """
 
@@ -33,27 +33,11 @@ from std_msgs.msg import Float64, String
 
 from kite_gu.core.control import PHASES
 from kite_gu.core.reeling import Reeling, ReelingOutput
-from kite_gu.ros import fastmsg
+from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
 
-_DRUMS = fastmsg.JointReader(itf.DRUM_NAMES, (3, 3, 3))
-
-
-def state_values(out: ReelingOutput) -> tuple[float, float, float]:
-    """``/reeling/state`` positions (``interface.REELING_NAMES``)."""
-    return out.torque, out.speed_ref, out.torque_unlimited
-
-
-def state_message(out: ReelingOutput, t: float) -> JointState:
-    """``/reeling/state`` at ``t`` [s] as a message (the mode in ``header.frame_id``)."""
-    msg = itf.joint_state(t, itf.REELING_NAMES, state_values(out))
-    msg.header.frame_id = out.mode
-    return msg
-
-
-def _state_wire(mode: str) -> fastmsg.Wire:
-    return fastmsg.joint_wire(itf.REELING_NAMES, mode, position=len(itf.REELING_NAMES))
+_DRUMS = codecs.DRUMS_READER
 
 
 class ReelingNode(KiteNode):
@@ -64,10 +48,8 @@ class ReelingNode(KiteNode):
         self.pub_cmd = self.create_publisher(JointState, itf.MAIN_DRUM_CMD, itf.STREAM_QOS)
         self.pub_state = self.create_publisher(JointState, itf.REELING_STATE, itf.STREAM_QOS)
         # header.frame_id: this process as the command's source (sim_node arbitrates)
-        self._cmd_wire = fastmsg.joint_wire(
-            itf.MAIN_DRUM_NAMES, fastmsg.source_id(self.get_name()), effort=1
-        )
-        self._state_wires = fastmsg.WireCache(_state_wire)
+        self._cmd_wire = codecs.main_drum_cmd_wire(fastmsg.source_id(self.get_name()))
+        self._state_wires = fastmsg.WireCache(codecs.reeling_state_wire)
         self.create_subscription(String, itf.PHASE, self.guarded(self._on_phase), itf.LATCHED_QOS)
         self.reel_in_scale = 1.0
         self._last_ns = -1  # stamp of the last drums answered [ns]
@@ -82,7 +64,7 @@ class ReelingNode(KiteNode):
         # no drums for input_timeout_wall: WARN; the ground unit keeps the last (bounded) torque
         self.watch_input(itf.DRUMS, self.params.control.supervisor.input_timeout_wall)
         # in lockstep, the drums once the command reaches the ground unit
-        self._start_timer = fastmsg.when_connected(
+        self._start_timer = connect.when_connected(
             self, self.pub_cmd, itf.DRUMS, self._subscribe_inputs
         )
 
@@ -169,9 +151,10 @@ class ReelingNode(KiteNode):
         self._send(sec, nsec, out.torque)
         w = self._state_wires.get(out.mode)
         if w is None:
-            self.pub_state.publish(state_message(out, t))
+            self.pub_state.publish(codecs.reeling_state_message(out, t))
         else:
-            self.pub_state.publish(w.encode(*fastmsg.split_stamp(t), state_values(out)))
+            values = codecs.reeling_state_values(out)
+            self.pub_state.publish(w.encode(*fastmsg.split_stamp(t), values))
         self.count("commands")
 
     def _send(self, sec: int, nsec: int, torque: float) -> None:

@@ -53,7 +53,6 @@ published count of each topic (key: the output topic name), ``state`` and ``bag_
 from __future__ import annotations
 
 import heapq
-import struct
 import sys
 import threading
 import time
@@ -69,9 +68,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock
 
 from kite_gu import bag as kbag
-from kite_gu.nodes.recorder_node import declare, read_only_guard
 from kite_gu.ros import interface as itf
-from kite_gu.ros.node_base import KiteNode
+from kite_gu.ros.fastmsg import header_stamp_ns
+from kite_gu.ros.node_base import KiteNode, declare, read_only_guard
 
 NAME = "replay_node"
 ACK_TIMEOUT = 5.0  # [s] at the end, for reliable subscribers to acknowledge
@@ -444,14 +443,6 @@ def _in_stamp_order(items, stamped: set[str]):
         key, _, _, c, r = heapq.heappop(heap)
         last = key if last is None else max(last, key)
         yield c, last, r
-
-
-def header_stamp_ns(data: bytes) -> int:
-    """Stamp [ns] of a serialized message that starts with a ``std_msgs/Header`` (CDR: a
-    4-byte encapsulation header, then ``int32 sec``, ``uint32 nanosec``)."""
-    order = "<" if data[1] & 1 else ">"
-    sec, nsec = struct.unpack_from(order + "iI", data, 4)
-    return sec * 1_000_000_000 + nsec
 
 
 def _has_header(msgtype: str) -> bool:

@@ -53,22 +53,19 @@ Speed: building rclpy messages costs more than a physics step, so the outgoing m
 CDR templates with the stamp and the float64 fields patched in place (published as bytes),
 and the commands are read straight from their CDR bytes; anything the fast parser does not
 take goes through the full decoder and ``interface.check_joint_state``, which also words the
-reason for a rejection.
+reason for a rejection (both in kite_gu.ros.codecs).
 """
 
 from __future__ import annotations
 
 import math
-import struct
 import sys
 import time
 
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
@@ -77,12 +74,8 @@ from kite_gu.core.faults import FaultInjector
 from kite_gu.core.params import SystemParams
 from kite_gu.core.sensors import Measurements
 from kite_gu.core.simulator import Commands, Simulator, Truth
+from kite_gu.ros import codecs
 from kite_gu.ros import interface as itf
-from kite_gu.ros.fastmsg import SENT_NSEC, SENT_SEC, parse_joint_state, read_frame_id
-from kite_gu.ros.fastmsg import Wire as _Wire
-from kite_gu.ros.fastmsg import joint_template as _joint_template
-from kite_gu.ros.fastmsg import odom_template as _odom_template
-from kite_gu.ros.fastmsg import vector_template as _vector_template
 from kite_gu.ros.latency import LatencyTracker
 from kite_gu.ros.node_base import KiteNode, run_node
 
@@ -102,14 +95,6 @@ RUNTIME_PARAMS = ("lockstep_deadline", "realtime_factor", "duration")
 _POLL = 0.05  # [s] wall period of the start-up / deadline checks (at most)
 _NAN = math.nan
 _OK, _WARN, _ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
-
-
-# ------------------------------------------------------------------------------ wire level
-# Building a message and converting it for publish() costs more than the physics of a step,
-# so the published messages are CDR templates patched in place, and the commands are parsed
-# straight from their CDR bytes (falling back to the full decoder for anything unusual); the
-# helpers live in kite_gu.ros.fastmsg, shared with the other nodes.
-_SENT_SEC, _SENT_NSEC = SENT_SEC, SENT_NSEC
 
 
 class SimNode(KiteNode):
@@ -138,17 +123,15 @@ class SimNode(KiteNode):
         self.pub_odom = self.create_publisher(Odometry, itf.SIM_ODOM, q)
         self.pub_sim_wind = self.create_publisher(Vector3Stamped, itf.SIM_WIND, q)
         self.pub_state = self.create_publisher(JointState, itf.SIM_STATE, q)
-        n_state = len(itf.SIM_STATE_NAMES)
-        self.w_clock = _Wire(ClockMsg(clock=Time(sec=_SENT_SEC, nanosec=_SENT_NSEC)))
-        self.w_angles = _Wire(_joint_template(itf.LINE_ANGLE_NAMES, 1), [(0, 2)])
-        self.w_drums = _Wire(_joint_template(itf.DRUM_NAMES, 3), [(0, 3), (3, 3), (6, 3)])
-        self.w_wind = _Wire(_vector_template("gu"), [(0, 3)])
-        self.w_odom = _Wire(_odom_template(), [(0, 3), (3, 3)])
-        self.w_sim_wind = _Wire(_vector_template("gu"), [(0, 3)])
-        self.w_state = _Wire(
-            _joint_template(itf.SIM_STATE_NAMES, 2), [(0, n_state), (n_state, n_state)]
-        )
-        self.nan_rates = [_NAN] * (n_state - 5)
+        # CDR templates patched in place (kite_gu.ros.codecs): building messages costs more
+        # than the physics of a step
+        self.w_clock = codecs.clock_wire()
+        self.w_angles = codecs.line_angles_wire()
+        self.w_drums = codecs.drums_wire()
+        self.w_wind = codecs.vector_wire("gu")
+        self.w_odom = codecs.odom_wire()
+        self.w_sim_wind = codecs.vector_wire("gu")
+        self.w_state = codecs.sim_state_wire()
         self.force = _NAN  # last load-cell sample [N]
 
         # --- commands: last valid value per topic, and the value for the pending step
@@ -226,37 +209,13 @@ class SimNode(KiteNode):
     ) -> tuple[int, float] | None:
         """Stamp [ns] and value (``position[0]``: which = 0, ``effort[0]``: 2) of a command,
         or ``None`` after rejecting it."""
-        try:
-            ns, got, arrays = parse_joint_state(data)
-        except (ValueError, struct.error, UnicodeDecodeError):
-            got = None
-        if got == names:
-            a = arrays[which]
-            if (
-                len(a) == 1
-                and all(len(x) < 2 for x in arrays)
-                and all(math.isfinite(v) for x in arrays for v in x)
-            ):
-                if not self._source_ok(topic, read_frame_id(data)):
-                    return None
-                return ns, a[0]
-        # Malformed (or an encoding the fast parser does not read): the full decoder says why.
-        try:
-            msg = deserialize_message(data, JointState)
-        except Exception as exc:  # noqa: BLE001 - whatever the decoder refuses
-            self._reject(topic, f"cannot decode: {exc!r}")
+        cmd = codecs.decode_command(data, names, which)
+        if isinstance(cmd, str):
+            self._reject(topic, cmd)
             return None
-        c = itf.check_joint_state(msg, names, need_position=which == 0, need_effort=which == 2)
-        if not c.ok:
-            self._reject(topic, c.error)
+        if not self._source_ok(topic, cmd.source):
             return None
-        values = (c.position, c.velocity, c.effort)
-        if not all(math.isfinite(v) for x in values for v in x):
-            self._reject(topic, f"non-finite value in {values}")
-            return None
-        if not self._source_ok(topic, msg.header.frame_id):
-            return None
-        return itf.stamp_ns(msg.header.stamp), values[which][0]
+        return cmd.ns, cmd.value
 
     def _source_ok(self, topic: str, source: str | None) -> bool:
         """One command source per topic: the first one heard; another takes over only after
@@ -497,23 +456,8 @@ class SimNode(KiteNode):
         # truth
         self.pub_odom.publish(self.w_odom.encode(sec, nsec, tr.position, tr.velocity))
         self.pub_sim_wind.publish(self.w_sim_wind.encode(sec, nsec, tr.wind_at_kite))
-        position = (
-            tr.theta,
-            tr.phi,
-            tr.r,
-            tr.line_released,
-            tr.delta,
-            tr.line_force,
-            tr.motor_torque,
-            tr.motor_torque * tr.reel_speed / self.r_drum,
-            tr.apparent_wind,
-            tr.alpha,
-            tr.c_l,
-            tr.c_l / tr.c_d_eq if tr.c_d_eq > 0.0 else _NAN,
-            1.0 if tr.taut else 0.0,
-        )
-        rates = [tr.theta_dot, tr.phi_dot, tr.r_dot, tr.reel_speed, tr.delta_dot]
-        self.pub_state.publish(self.w_state.encode(sec, nsec, position, rates + self.nan_rates))
+        position, rates = codecs.sim_state_values(tr, self.r_drum)
+        self.pub_state.publish(self.w_state.encode(sec, nsec, position, rates))
 
     # ------------------------------------------------------------------------ diagnostics
     def _check_command_publishers(self) -> None:

@@ -18,21 +18,18 @@ by the serializer, so the readers skip them rather than compare them; ``serializ
 also returns its size estimate, which for a JointState with an empty array runs past the
 content into uninitialized bytes, so JointState templates are cut to their content.
 
-:func:`when_connected` holds a lockstep node's inputs back until its output reaches the node
-that answers it, so that the first messages of a run are not lost to discovery.
+What each of our topics looks like is :mod:`kite_gu.ros.codecs`; the start-up helper
+``when_connected`` that used to live here is :func:`kite_gu.ros.connect.when_connected`.
 """
 
 from __future__ import annotations
 
 import struct
-import time
 from collections.abc import Callable, Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-from rclpy.clock import Clock
-from rclpy.clock_type import ClockType
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
@@ -54,6 +51,14 @@ def read_stamp(data: bytes) -> tuple[int, int] | None:
     if data[:2] != CDR_LE or len(data) < 12:
         return None
     return _STAMP.unpack_from(data, 4)
+
+
+def header_stamp_ns(data: bytes) -> int:
+    """Stamp [ns] of a serialized message that starts with a ``std_msgs/Header`` (CDR: a
+    4-byte encapsulation header, then ``int32 sec``, ``uint32 nanosec``; either byte order)."""
+    order = "<" if data[1] & 1 else ">"
+    sec, nsec = struct.unpack_from(order + "iI", data, 4)
+    return sec * 1_000_000_000 + nsec
 
 
 def read_frame_id(data: bytes) -> str | None:
@@ -364,64 +369,10 @@ class JointReader:
         return sec, nsec, frame_id, v[a:b], v[c:d], v[e:f]
 
 
-# ------------------------------------------------------------------------------ start-up
-def when_connected(
-    node,
-    publisher,
-    partner_topic: str,
-    start: Callable[[], None],
-    timeout: float = 10.0,
-    period: float = 0.02,
-):
-    """Call ``start()`` (which subscribes the node's inputs) once the lockstep output
-    ``publisher`` is connected to its partner, or after ``timeout`` wall seconds.
+def __getattr__(name: str):
+    # the old home of when_connected (a graph helper, not a wire format): still importable
+    if name == "when_connected":
+        from .connect import when_connected
 
-    Connected: the graph shows a subscription on the publisher's topic from a node that
-    publishes ``partner_topic`` (the node that answers: the controller for the estimate, the
-    ground unit for the commands), and every subscription the graph shows on the topic is
-    matched by the publisher. Only with ``use_sim_time`` (lockstep with sim_node): there a
-    message a reliable, volatile writer sends before it has matched its reader is lost, and
-    sim_node then waits for a deadline. sim_node starts when its samples have matched
-    subscribers; with this, those exist only once every node downstream is connected, so the
-    first step cannot be lost to discovery. Without sim time ``start()`` runs at once.
-
-    Checked every ``period`` wall seconds; returns the wall timer (cancelled once ``start``
-    has run), or ``None`` when ``start`` ran at once.
-    """
-    topic = publisher.topic_name
-
-    def connected() -> bool:
-        n = publisher.get_subscription_count()
-        if n == 0:
-            return False
-        subs = node.get_subscriptions_info_by_topic(topic)
-        if n < len(subs):
-            return False
-        partners = {
-            (i.node_namespace, i.node_name)
-            for i in node.get_publishers_info_by_topic(partner_topic)
-        }
-        return any((i.node_namespace, i.node_name) in partners for i in subs)
-
-    if not node.get_parameter("use_sim_time").value or connected():
-        start()
-        return None
-    t0 = time.monotonic()
-    timer = None
-
-    def check() -> None:
-        ok = connected()
-        if not (ok or time.monotonic() - t0 >= timeout):
-            return
-        timer.cancel()
-        if ok:
-            node.get_logger().info(f"{topic} is connected: taking inputs")
-        else:
-            node.get_logger().warning(
-                f"{topic} has no matched subscriber publishing {partner_topic} after "
-                f"{timeout:g} s: taking inputs anyway"
-            )
-        start()
-
-    timer = node.create_timer(period, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
-    return timer
+        return when_connected
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -35,6 +35,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.params import SystemParams, load_params, replace_path, to_mapping
@@ -297,6 +298,46 @@ def _fmt(v: Any) -> str:
     if isinstance(v, float):
         return "nan" if math.isnan(v) else f"{v:.6g}"
     return str(v)
+
+
+# ------------------------------------------------------------------- plain node parameters
+def declare(node, name: str, default: Any, description: str) -> Any:
+    """Declare a read-at-start parameter that is not a :class:`SystemParams` leaf (the
+    recorder's and the replay's own) and return its value.
+
+    ``default`` fixes the kind: ``list`` (string array, ``[]`` or unset = empty), ``float``
+    (an integer value is accepted), ``bool``, ``int`` or ``str``. A value of the wrong kind
+    raises ``SystemExit(2)`` with a message naming the parameter.
+    """
+    desc = ParameterDescriptor(description=description, read_only=False)
+    if isinstance(default, list):
+        p = node.declare_parameter(name, Parameter.Type.STRING_ARRAY, desc)
+        value = p.value
+        return list(value) if value else list(default)
+    if isinstance(default, float):
+        desc.dynamic_typing = True
+        value = node.declare_parameter(name, default, desc).value
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise SystemExit(node._fatal(f"parameter {name}: need a number, got {value!r}"))
+        return float(value)
+    try:
+        return node.declare_parameter(name, default, desc).value
+    except Exception as exc:  # noqa: BLE001 - rclpy raises InvalidParameterTypeException
+        raise SystemExit(node._fatal(f"parameter {name}: {exc}")) from None
+
+
+def read_only_guard(names: set[str]):
+    """An on-set-parameters callback refusing changes of ``names`` at run time."""
+
+    def guard(changes) -> SetParametersResult:
+        for p in changes:
+            if p.name in names:
+                return SetParametersResult(
+                    successful=False, reason=f"{p.name} is read at start only"
+                )
+        return SetParametersResult(successful=True)
+
+    return guard
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
