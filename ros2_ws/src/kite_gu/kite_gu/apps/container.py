@@ -7,16 +7,15 @@ The nodes are the same classes the single-node executables run; they share the p
 DDS participant, so the messages between them do not cross a process boundary (no socket, no
 wake-up of another process), which shortens the lockstep's critical path
 (sim -> estimator -> controller -> sim). ``--ros-args`` apply to every node (``-p`` without a
-node prefix); the nodes keep their names, topics and parameters. SIGINT/SIGTERM stop all.
+node prefix); the nodes keep their names, topics and parameters. SIGINT/SIGTERM stop all
+(the spin and shutdown loop of every node process, kite_gu.ros.spin).
 """
 
 from __future__ import annotations
 
-import os
 import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
+from kite_gu.ros import spin
 
 NODES = {
     "estimator_node": ("kite_gu.nodes.estimator_node", "EstimatorNode"),
@@ -40,35 +39,8 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
-    rclpy.init(args=["container", *argv])
-    nodes = []
-    try:
-        for n in names:
-            module, cls = NODES[n]
-            nodes.append(getattr(importlib.import_module(module), cls)())
-    except SystemExit as exc:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
-        return int(exc.code or 0)
-    if os.environ.get("KITE_EXECUTOR", "events") == "single":
-        from rclpy.executors import SingleThreadedExecutor as Executor
-    else:
-        from rclpy.experimental import EventsExecutor as Executor
-    executor = Executor()
-    for node in nodes:
-        executor.add_node(node)
-    try:
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=1.0)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    factories = [getattr(importlib.import_module(NODES[n][0]), NODES[n][1]) for n in names]
+    return spin.run(factories, ["container", *argv])
 
 
 if __name__ == "__main__":

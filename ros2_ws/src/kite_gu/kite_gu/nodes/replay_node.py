@@ -61,14 +61,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from kite_gu import bag as kbag
 from kite_gu.ros import interface as itf
+from kite_gu.ros import spin
 from kite_gu.ros.fastmsg import header_stamp_ns
 from kite_gu.ros.node_base import KiteNode, declare, read_only_guard
 
@@ -454,52 +453,13 @@ def _abs(name: str) -> str:
     return name if name.startswith("/") else "/" + name
 
 
-def _spin(executor, stop: threading.Event, context) -> None:
-    # spin_once in a loop, not spin(): EventsExecutor.shutdown() from another thread does not
-    # stop a spin() in progress (it hangs, busy). When SIGINT/SIGTERM shut the context down,
-    # ``stop`` wakes the replay in the main thread.
-    try:
-        while not stop.is_set() and context.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        stop.set()
-
-
 def main(args: list[str] | None = None) -> int:
-    """Init, create the node, spin it (EventsExecutor) in a thread while the main thread
-    replays; SIGINT/SIGTERM stop the replay and shut down cleanly (exit 0); 2 on a refused
-    parameter or an unreadable bag."""
-    from rclpy.experimental import EventsExecutor
-
-    rclpy.init(args=args)
-    stop = threading.Event()
-    context = rclpy.get_default_context()
-    context.on_shutdown(stop.set)
-    try:
-        node = ReplayNode()
-    except SystemExit as exc:
-        rclpy.try_shutdown()
-        return int(exc.code or 0)
-    executor = EventsExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(
-        target=_spin, args=(executor, stop, context), name="spin", daemon=True
+    """Init, create the node, spin it in a thread while the main thread replays (the loop of
+    every node process, kite_gu.ros.spin); SIGINT/SIGTERM stop the replay and shut down
+    cleanly (exit 0); 2 on a refused parameter or an unreadable bag."""
+    return spin.run(
+        [ReplayNode], args, work=lambda nodes, stop: nodes[0].play(stop), timeout_sec=0.1
     )
-    spinner.start()
-    code = 0
-    try:
-        code = node.play(stop)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        stop.set()
-        spinner.join(timeout=2.0)
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return code
 
 
 if __name__ == "__main__":

@@ -16,14 +16,12 @@ from __future__ import annotations
 import array
 import dataclasses
 import math
-import os
 import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -33,7 +31,6 @@ from rcl_interfaces.msg import (
 )
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -41,6 +38,7 @@ from kite_gu.core.errors import ConfigError
 from kite_gu.core.params import SystemParams, load_params, replace_path, to_mapping
 
 from . import interface as itf
+from . import spin
 
 # Levels as ints inside the nodes (0 OK, 1 WARN, 2 ERROR, 3 STALE); DiagnosticStatus.level is
 # a byte on the wire and an int given to it is not converted, so _publish_diagnostics does.
@@ -341,42 +339,6 @@ def read_only_guard(names: set[str]):
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
-    """``main()`` of a node: init, create, spin (EventsExecutor), clean shutdown on SIGINT and
-    SIGTERM; exit code 2 when the parameters are refused."""
-    rclpy.init(args=args)
-    try:
-        node = factory()
-    except SystemExit as exc:
-        rclpy.try_shutdown()
-        return int(exc.code or 0)
-    except Exception:
-        if rclpy.ok():
-            raise
-        return 0  # SIGINT/SIGTERM arrived while the node was being built
-    if os.environ.get("KITE_EXECUTOR", "events") == "single":
-        from rclpy.executors import SingleThreadedExecutor as Executor
-    else:
-        from rclpy.experimental import EventsExecutor as Executor
-
-    executor = Executor()
-    executor.add_node(node)
-    code = 0
-    try:
-        # EventsExecutor.spin() (rclpy 7.1.6) waits without a timeout and then never fires
-        # timers nor sees SIGINT/SIGTERM; spin_once with a finite timeout does both.
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=1.0)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        closer = getattr(node, "close", None)
-        if closer is not None:
-            try:
-                closer()
-            except Exception as exc:  # noqa: BLE001
-                print(f"{node.get_name()}: error while closing: {exc!r}", file=sys.stderr)
-                code = 1
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    """``main()`` of a node: init, create, spin, clean shutdown on SIGINT and SIGTERM; exit
+    code 2 when the parameters are refused (the loop of every process: :mod:`.spin`)."""
+    return spin.run([factory], args)

@@ -1,0 +1,119 @@
+"""The one spin and shutdown loop of every kite_gu process: a node's ``main()``, the container
+(several nodes on one executor) and the replay (which plays the bag in the main thread).
+
+- executor: ``rclpy.experimental.EventsExecutor`` (``KITE_EXECUTOR=single``: the
+  SingleThreadedExecutor);
+- spinning: ``spin_once`` with a finite timeout in a loop, until the context is shut down
+  (SIGINT/SIGTERM) or a stop event is set: ``EventsExecutor.spin()`` (rclpy 7.1.6) waits
+  without a timeout, then never fires timers nor sees the signals, and a ``spin()`` in
+  another thread is not stopped by ``shutdown()``;
+- shutdown, in the order that works: each node's ``close()`` if it has one (the recorder
+  closes its bag), ``executor.shutdown()``, ``destroy_node()``, ``rclpy.try_shutdown()``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+from collections.abc import Callable, Sequence
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+
+def make_executor():
+    """EventsExecutor, or the SingleThreadedExecutor with ``KITE_EXECUTOR=single``."""
+    if os.environ.get("KITE_EXECUTOR", "events") == "single":
+        from rclpy.executors import SingleThreadedExecutor as Executor
+    else:
+        from rclpy.experimental import EventsExecutor as Executor
+    return Executor()
+
+
+def spin(executor, stop: threading.Event, timeout_sec: float = 1.0) -> None:
+    """``spin_once`` until the default context is shut down or ``stop`` is set; sets ``stop``
+    on the way out (so a main thread waiting on it wakes)."""
+    context = rclpy.get_default_context()
+    try:
+        while not stop.is_set() and context.ok():
+            executor.spin_once(timeout_sec=timeout_sec)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        stop.set()
+
+
+def close(executor, nodes: Sequence[Node]) -> int:
+    """Shut down in order: ``close()`` of each node that has one, the executor, the nodes,
+    rclpy. 1 if a ``close()`` failed, else 0."""
+    code = 0
+    for node in nodes:
+        closer = getattr(node, "close", None)
+        if closer is None:
+            continue
+        try:
+            closer()
+        except Exception as exc:  # noqa: BLE001
+            print(f"{node.get_name()}: error while closing: {exc!r}", file=sys.stderr)
+            code = 1
+    executor.shutdown()
+    for node in nodes:
+        node.destroy_node()
+    rclpy.try_shutdown()
+    return code
+
+
+def run(
+    factories: Sequence[Callable[[], Node]],
+    args: list[str] | None = None,
+    work: Callable[[list[Node], threading.Event], int] | None = None,
+    timeout_sec: float = 1.0,
+) -> int:
+    """Init rclpy, build the nodes, spin them on one executor until SIGINT/SIGTERM, close.
+
+    Without ``work`` the main thread spins. With ``work`` the executor spins in a thread and
+    the main thread runs ``work(nodes, stop)``, whose return value is the exit code;
+    ``stop`` is set when the context shuts down (SIGINT/SIGTERM) and ``work`` should return
+    then. A node refusing its parameters (``SystemExit``) ends the process with its code
+    (2), after the nodes built so far are destroyed.
+    """
+    rclpy.init(args=args)
+    stop = threading.Event()
+    rclpy.get_default_context().on_shutdown(stop.set)
+    nodes: list[Node] = []
+    try:
+        for factory in factories:
+            nodes.append(factory())
+    except SystemExit as exc:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        return int(exc.code or 0)
+    except Exception:
+        if rclpy.ok():
+            raise
+        return 0  # SIGINT/SIGTERM arrived while a node was being built
+    executor = make_executor()
+    for node in nodes:
+        executor.add_node(node)
+    code = 0
+    try:
+        if work is None:
+            spin(executor, stop, timeout_sec)
+        else:
+            spinner = threading.Thread(
+                target=spin, args=(executor, stop, timeout_sec), name="spin", daemon=True
+            )
+            spinner.start()
+            try:
+                code = work(nodes, stop)
+            except KeyboardInterrupt:
+                pass
+            finally:
+                stop.set()
+                spinner.join(timeout=2.0)
+    finally:
+        code = close(executor, nodes) or code
+    return code

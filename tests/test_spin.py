@@ -1,0 +1,118 @@
+"""kite_gu.ros.spin: the one spin and shutdown loop of the node processes, container and replay.
+
+Each case runs a small process (``python -c``) on its own domain: timers fire while it spins,
+SIGTERM ends it with exit 0 after the nodes' ``close()``, a ``work`` function's return value is
+the exit code, and a node refusing its parameters ends it with that code.
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from rosutil import domain_for, isolated_env
+
+pytestmark = pytest.mark.integration
+
+PROLOGUE = """
+import sys, time
+from rclpy.node import Node
+from kite_gu.ros import spin
+
+class N(Node):
+    def __init__(self, name="spin_test"):
+        super().__init__(name)
+        self.create_timer(0.02, self.tick)
+        self.ticks = 0
+    def tick(self):
+        self.ticks += 1
+        if self.ticks == 3:
+            print("ticking", flush=True)
+    def close(self):
+        print(f"closed {self.get_name()}", flush=True)
+"""
+
+
+def run_py(body: str, name: str, sigterm_after: str | None = None, timeout: float = 30.0):
+    """Run ``PROLOGUE + body``; send SIGTERM once ``sigterm_after`` was printed. Returns
+    (exit code, output)."""
+    proc = subprocess.Popen(
+        [sys.executable, "-c", PROLOGUE + body],
+        env=isolated_env(domain_for(name)),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    out = []
+    end = time.monotonic() + timeout
+    try:
+        if sigterm_after is not None:
+            for line in proc.stdout:
+                out.append(line)
+                if sigterm_after in line:
+                    proc.send_signal(signal.SIGTERM)
+                    break
+                if time.monotonic() > end:
+                    break
+        rest, _ = proc.communicate(timeout=max(1.0, end - time.monotonic()))
+        out.append(rest)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return proc.returncode, "".join(out)
+
+
+def test_nodes_spin_until_sigterm_then_close_in_order():
+    code, out = run_py(
+        "sys.exit(spin.run([N, lambda: N('spin_test_b')]))", "spin_a", sigterm_after="ticking"
+    )
+    assert code == 0, out
+    assert "closed spin_test\n" in out and "closed spin_test_b\n" in out, out
+
+
+def test_work_runs_in_the_main_thread_while_the_nodes_spin():
+    body = """
+def work(nodes, stop):
+    t0 = time.monotonic()
+    while nodes[0].ticks < 5 and time.monotonic() - t0 < 20:  # the spinner thread ticks
+        stop.wait(0.01)
+    return 3 if nodes[0].ticks >= 5 else 9
+sys.exit(spin.run([N], work=work, timeout_sec=0.1))
+"""
+    code, out = run_py(body, "spin_b")
+    assert code == 3, out
+    assert "closed spin_test" in out, out
+
+
+def test_work_is_stopped_by_sigterm():
+    body = """
+def work(nodes, stop):
+    print("working", flush=True)
+    stop.wait(20.0)
+    return 0 if stop.is_set() else 9
+sys.exit(spin.run([N], work=work, timeout_sec=0.1))
+"""
+    code, out = run_py(body, "spin_c", sigterm_after="working")
+    assert code == 0, out
+
+
+def test_a_refused_node_ends_the_process_with_its_code():
+    body = """
+def refuse():
+    raise SystemExit(2)
+sys.exit(spin.run([N, refuse]))
+"""
+    code, out = run_py(body, "spin_d")
+    assert code == 2, out
+    assert "closed" not in out  # built nodes are destroyed, not closed: nothing ran
+
+
+def test_container_refuses_unknown_nodes():
+    from kite_gu.apps import container
+
+    assert container.main(["--nodes", "estimator_node,nope"]) == 2
+    assert container.main([]) == 2
