@@ -28,6 +28,7 @@ from kite_gu.nodes import estimator_node as en
 from kite_gu.nodes import reeling_node as rn
 from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
+from kite_gu.ros.vocab import Phase
 
 N_EST = len(itf.ESTIMATE_NAMES)
 FRAME_IDS = [
@@ -529,7 +530,7 @@ def test_reeling_fast_path_publishes_what_the_slow_path_does(ros):
         t = 0.01 * k
         if k % 150 == 0:
             phase = phases[(k // 150) % len(phases)]
-            fast.phase = slow.phase = phase
+            fast.phase = slow.phase = Phase(phase)
         speed = rng.uniform(-3.0, 3.0)
         data = serialize_message(_drums(rng, t, 60.0, speed, rng.uniform(0.0, 2000.0)))
         fast._on_drums(data)

@@ -48,6 +48,7 @@ from kite_gu.core.estimator import Estimate
 from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
+from kite_gu.ros.vocab import ERROR, OK, WARN, Phase
 
 _INFS = (math.inf, -math.inf)
 
@@ -96,7 +97,7 @@ class ControllerNode(KiteNode):
         ).value
         if not phase:
             return
-        if phase not in ctl.PHASES:
+        if Phase.parse(phase) is None:
             raise SystemExit(self._fatal(f"resume_phase: {phase!r} is not one of {ctl.PHASES}"))
         if not (isinstance(cycle, int) and cycle >= 0):
             raise SystemExit(self._fatal(f"resume_cycle: expected an integer >= 0, got {cycle!r}"))
@@ -108,8 +109,8 @@ class ControllerNode(KiteNode):
         self.get_logger().warning(f"resuming in phase {phase}, cycle {cycle}, side {side:+g}")
 
     def on_input_lost(self, name: str, age: float) -> None:
-        self.diag_level, self.diag_message = 1, f"safe: no estimate for {age:.2f} s (wall)"
-        self._publish_phase(ctl.SAFE)
+        self.diag_level, self.diag_message = WARN, f"safe: no estimate for {age:.2f} s (wall)"
+        self._publish_phase(Phase.SAFE)
         self._send_neutral()
         self._safe_timer = self.create_timer(
             0.1, self.guarded(self._send_neutral), clock=self.steady
@@ -119,7 +120,7 @@ class ControllerNode(KiteNode):
         if self._safe_timer is not None:
             self.destroy_timer(self._safe_timer)
             self._safe_timer = None
-        self.diag_level, self.diag_message = 0, "ok"
+        self.diag_level, self.diag_message = OK, "ok"
 
     def _send_neutral(self) -> None:
         # stamped with the node's clock: in lockstep the sim time of the step the ground unit
@@ -151,8 +152,8 @@ class ControllerNode(KiteNode):
 
     def _publish_phase(self, phase: str) -> None:
         if phase != self._phase:
-            self._phase = phase
-            self.pub_phase.publish(String(data=phase))
+            self._phase = Phase(phase)
+            self.pub_phase.publish(String(data=self._phase.value))
             self.get_logger().info(f"phase: {phase}")
 
     def _publish_scale(self, scale: float) -> None:
@@ -233,10 +234,10 @@ class ControllerNode(KiteNode):
             values = codecs.controller_state_values(out)
             self.pub_state.publish(w.encode(*fastmsg.split_stamp(est.t), values))
         self.count("commands")
-        if out.phase == ctl.SAFE:
-            self.diag_level, self.diag_message = 1, "safe: estimate invalid"
-        elif self.diag_level != 2:
-            self.diag_level, self.diag_message = 0, "ok"
+        if out.phase == Phase.SAFE:
+            self.diag_level, self.diag_message = WARN, "safe: estimate invalid"
+        elif self.diag_level != ERROR:
+            self.diag_level, self.diag_message = OK, "ok"
 
     def _send(self, sec: int, nsec: int, delta_ref: float) -> None:
         if not math.isfinite(delta_ref):

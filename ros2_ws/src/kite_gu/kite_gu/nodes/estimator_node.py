@@ -35,7 +35,6 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from kite_gu.core.control import PHASES
 from kite_gu.core.estimator import Estimate, Estimator
 from kite_gu.core.sensors import (
     AnemometerSample,
@@ -47,6 +46,7 @@ from kite_gu.core.sensors import (
 from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
+from kite_gu.ros.vocab import OK, WARN, Phase
 
 #: stamps waiting for their partner before an incomplete one is estimated anyway
 MAX_PENDING = 5
@@ -59,7 +59,7 @@ class EstimatorNode(KiteNode):
     def __init__(self) -> None:
         super().__init__("estimator_node", ("estimator",))
         self.est = Estimator(self.params.estimator)
-        self.phase = "traction"
+        self.phase = Phase.TRACTION
         self._pending: dict[int, dict] = {}
         self._pending_wall: dict[int, float] = {}  # wall time the first sample of a stamp came
         self._dropped: set[str] = set()  # streams given up on until their next sample
@@ -108,11 +108,12 @@ class EstimatorNode(KiteNode):
             return None
 
     def _on_phase(self, msg: String) -> None:
-        if msg.data not in PHASES:
+        phase = Phase.parse(msg.data)
+        if phase is None:
             self.count("rejected phases")
             self.diag_message = f"rejected phase {msg.data!r}"
             return
-        self.phase = msg.data
+        self.phase = phase
 
     def _on_wind(self, msg: Vector3Stamped) -> None:
         self._wind.append(codecs.anemometer_sample(msg))
@@ -221,7 +222,7 @@ class EstimatorNode(KiteNode):
         while self._wind and self._wind[0].stamp <= t + 1e-9:
             wind = self._wind.pop(0)  # the newest due sample; older ones are superseded
         meas = Measurements(entry.get("angles"), entry.get("drums"), entry.get("load"), wind)
-        e = self.est.update(t, meas, self.phase == "traction")
+        e = self.est.update(t, meas, self.phase == Phase.TRACTION)
         self._last_ns = max(self._last_ns, ns)
         self.last = e
         w = self._est_wires.get(",".join(e.rejected))
@@ -240,7 +241,7 @@ class EstimatorNode(KiteNode):
         e = self.last
         if e is None:
             return {"estimate": "none yet"}
-        self.diag_level = 0 if e.valid else 1
+        self.diag_level = OK if e.valid else WARN
         if e.valid:
             self.diag_message = "ok"
         else:
@@ -256,7 +257,7 @@ class EstimatorNode(KiteNode):
             )
         lost = self.input_lost()
         if lost:
-            self.diag_level = 1
+            self.diag_level = WARN
             self.diag_message = "no input for input_timeout_wall: " + ", ".join(lost)
         return {
             "inputs_lost": ", ".join(lost) or "none",

@@ -31,11 +31,11 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
-from kite_gu.core.control import PHASES
 from kite_gu.core.reeling import Reeling, ReelingOutput
 from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
+from kite_gu.ros.vocab import OK, WARN, Phase
 
 _DRUMS = codecs.DRUMS_READER
 
@@ -44,7 +44,7 @@ class ReelingNode(KiteNode):
     def __init__(self) -> None:
         super().__init__("reeling_node", ("control",))
         self.reel = Reeling(self.params)
-        self.phase = "traction"
+        self.phase = Phase.TRACTION
         self.pub_cmd = self.create_publisher(JointState, itf.MAIN_DRUM_CMD, itf.STREAM_QOS)
         self.pub_state = self.create_publisher(JointState, itf.REELING_STATE, itf.STREAM_QOS)
         # header.frame_id: this process as the command's source (sim_node arbitrates)
@@ -80,11 +80,12 @@ class ReelingNode(KiteNode):
             self.reel.torque = last  # keep slewing from the torque the drum has now
 
     def _on_phase(self, msg: String) -> None:
-        if msg.data not in PHASES:
+        phase = Phase.parse(msg.data)
+        if phase is None:
             self.count("rejected phases")
             self.diag_message = f"rejected phase {msg.data!r}"
             return
-        self.phase = msg.data
+        self.phase = phase
 
     def _on_scale(self, msg: Float64) -> None:
         v = msg.data
@@ -146,7 +147,8 @@ class ReelingNode(KiteNode):
         self._last_ns = ns
         if not (math.isfinite(speed) and math.isfinite(force)):
             self.count("drums with non-finite speed or force")
-        out = self.reel.update(t, self.phase, speed, force, self.reel_in_scale, self.reel_in_speed)
+        phase = self.phase.value
+        out = self.reel.update(t, phase, speed, force, self.reel_in_scale, self.reel_in_speed)
         self.last = out
         self._send(sec, nsec, out.torque)
         w = self._state_wires.get(out.mode)
@@ -162,17 +164,17 @@ class ReelingNode(KiteNode):
         self.pub_cmd.publish(self._cmd_wire.encode(sec, nsec, (value,)))
 
     def on_input_lost(self, name: str, age: float) -> None:
-        self.diag_level, self.diag_message = 1, f"no {name} for {age:.2f} s (wall)"
+        self.diag_level, self.diag_message = WARN, f"no {name} for {age:.2f} s (wall)"
 
     def on_input_back(self, name: str) -> None:
-        self.diag_level, self.diag_message = 0, "ok"
+        self.diag_level, self.diag_message = OK, "ok"
 
     def diagnostic_values(self) -> dict:
         o = self.last
         if o is None:
-            return {"phase": self.phase}
+            return {"phase": self.phase.value}
         return {
-            "phase": self.phase,
+            "phase": self.phase.value,
             "mode": o.mode,
             "torque": o.torque,
             "speed_ref": o.speed_ref,

@@ -62,7 +62,6 @@ import math
 import sys
 import time
 
-from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -78,6 +77,7 @@ from kite_gu.ros import codecs
 from kite_gu.ros import interface as itf
 from kite_gu.ros.latency import LatencyTracker
 from kite_gu.ros.node_base import KiteNode, run_node
+from kite_gu.ros.vocab import ERROR, OK, WARN
 
 SECTIONS = (
     "wing",
@@ -94,7 +94,6 @@ SECTIONS = (
 RUNTIME_PARAMS = ("lockstep_deadline", "realtime_factor", "duration")
 _POLL = 0.05  # [s] wall period of the start-up / deadline checks (at most)
 _NAN = math.nan
-_OK, _WARN, _ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
 
 class SimNode(KiteNode):
@@ -422,7 +421,7 @@ class SimNode(KiteNode):
             self.step_timer.cancel()
         t = self.t_k_ns * 1e-9
         if crashed:
-            self.diag_level = _ERROR
+            self.diag_level = ERROR
             self.diag_message = f"simulation ended: {reason}"
             self.get_logger().error(
                 f"simulation ended after t = {t:.3f} s (step {self.k}): {reason}; not stepping"
@@ -477,19 +476,19 @@ class SimNode(KiteNode):
         if self.command_publishers_warning:
             self.get_logger().warning(self.command_publishers_warning, throttle_duration_sec=5.0)
         if self.state == "ended" and self.crashed:
-            self.diag_level = _ERROR
+            self.diag_level = ERROR
         elif (
             self.startup_warning
             or self.command_publishers_warning
             or self.counters.keys() & {"missed_deadlines", "rejected_commands", "callback_errors"}
         ):
-            self.diag_level = _WARN
+            self.diag_level = WARN
             if self.diag_message == "ok" and self.command_publishers_warning:
                 self.diag_message = self.command_publishers_warning
             if self.diag_message == "ok" and self.startup_warning:
                 self.diag_message = f"started without: {self.startup_warning}"
         else:
-            self.diag_level = _OK
+            self.diag_level = OK
         super()._publish_diagnostics()
 
     def real_time_factor(self) -> float:

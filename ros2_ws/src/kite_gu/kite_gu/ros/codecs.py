@@ -22,7 +22,7 @@ from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
-from kite_gu.core.control import PHASES, ControlOutput
+from kite_gu.core.control import ControlOutput
 from kite_gu.core.estimator import Estimate
 from kite_gu.core.reeling import ReelingOutput
 from kite_gu.core.sensors import AnemometerSample
@@ -30,6 +30,7 @@ from kite_gu.core.simulator import Truth
 
 from . import fastmsg
 from . import interface as itf
+from .vocab import Phase
 
 _NAN = math.nan
 
@@ -295,7 +296,7 @@ def controller_state_values(out: ControlOutput) -> tuple[float, ...]:
         out.feedforward,
         out.k1,
         out.k2,
-        float(PHASES.index(out.phase)),
+        float(Phase(out.phase).code),
         out.reel_in_scale,
         out.reel_in_speed,
         out.integral,

@@ -39,10 +39,7 @@ from kite_gu.core.params import SystemParams, load_params, replace_path, to_mapp
 
 from . import interface as itf
 from . import spin
-
-# Levels as ints inside the nodes (0 OK, 1 WARN, 2 ERROR, 3 STALE); DiagnosticStatus.level is
-# a byte on the wire and an int given to it is not converted, so _publish_diagnostics does.
-_OK, _WARN, _ERROR, _STALE = 0, 1, 2, 3
+from .vocab import ERROR, OK, topic_key
 
 
 def default_config_path() -> str:
@@ -147,7 +144,7 @@ class KiteNode(Node):
         self._watch: dict[str, list] = {}  # input -> [timeout, last wall time, lost]
         self._watch_timer = None
         self.counters: dict[str, int] = {}
-        self.diag_level = _OK
+        self.diag_level = OK  # a DiagnosticStatus level (kite_gu.ros.vocab)
         self.diag_message = "ok"
 
     # ------------------------------------------------------------------------------ params
@@ -227,7 +224,7 @@ class KiteNode(Node):
         w[1] = time.monotonic()
         if w[2]:
             w[2] = False
-            self.count(f"input_back_{name.strip('/').replace('/', '_')}")
+            self.count(topic_key("input_back", name))
             self.get_logger().info(f"{name} is back")
             self.on_input_back(name)
 
@@ -240,7 +237,7 @@ class KiteNode(Node):
         for name, w in self._watch.items():
             if w[1] is not None and not w[2] and now - w[1] > w[0]:
                 w[2] = True
-                self.count(f"input_lost_{name.strip('/').replace('/', '_')}")
+                self.count(topic_key("input_lost", name))
                 self.get_logger().warning(f"no {name} for {now - w[1]:.2f} s (wall)")
                 self.on_input_lost(name, now - w[1])
 
@@ -260,7 +257,7 @@ class KiteNode(Node):
                 if not self.context.ok():
                     return None  # shutting down: publishers are gone, nothing to answer
                 self.count("callback_errors")
-                self.diag_level = _ERROR
+                self.diag_level = ERROR
                 self.diag_message = f"callback error: {exc!r}"
                 self.get_logger().error(f"{fn.__name__}: {exc!r}")
                 try:
