@@ -787,7 +787,7 @@ def test_estimator_refuses_malformed_line_angles_and_drums(graph):
     )
     p.check(abs(pos["elevation"] - _theta((k + 1) * DT)) < 0.01, f"elevation {pos['elevation']}")
     p.check(abs(pos["length"] - _length((k + 1) * DT)) < 0.05, f"length {pos['length']}")
-    ka, kd = "rejected /gu/line_angles", "rejected /gu/drums"
+    ka, kd = "rejected_line_angles", "rejected_drums"
     want_a, want_d = num(base, ka) + len(bad_angles), num(base, kd) + len(bad_drums)
     d = h.fresh_diag(lambda d: num(d, ka) >= want_a and num(d, kd) >= want_d)
     p.check(num(d, ka) == want_a, f"/diagnostics {ka!r} = {d.get(ka)}, want {want_a:g}")
@@ -842,13 +842,13 @@ def test_estimator_rejects_non_finite_samples_and_goes_on(graph):
 
     def counted(d):
         return all(
-            num(d, f"core rejected {n}") >= num(base, f"core rejected {n}") + c
+            num(d, f"core_rejected_{n}") >= num(base, f"core_rejected_{n}") + c
             for n, c in want.items()
         )
 
     d = h.fresh_diag(counted)
     for n, c in want.items():
-        key = f"core rejected {n}"
+        key = f"core_rejected_{n}"
         p.check(num(d, key) == num(base, key) + c, f"{key!r} = {d.get(key)}, want +{c}")
     _alive(graph, "estimator_node", p)
     p.done()
@@ -884,7 +884,7 @@ def test_estimator_drops_samples_with_stamps_backwards_or_repeated(graph):
     )
     # the anemometer: a sample older than the last one taken, then one with the same stamp
     # (wind from 1 rad: it must not turn the wind direction)
-    key = "core rejected anemometer"
+    key = "core_rejected_anemometer"
     for i, t_w in enumerate(((h.last_wind_k - 5) * DT, h.last_wind_k * DT)):
         n_wind = num(base, "wind") + i
         h.pub_wind.publish(h.wind(t_w, x=5.0 * math.cos(1.0), y=5.0 * math.sin(1.0)))
@@ -989,7 +989,7 @@ def test_controller_answers_malformed_estimates_with_neutral_steering(graph):
         h.k += 1  # the bad message takes a stamp of its own
         _neutral_answer(h.exchange(msg, p, what), bad_ns, what, p)
     p.check(h.phases[-1] == "traction", f"phases {h.phases}")
-    key = "rejected estimates"
+    key = "rejected_estimates"
     d = h.fresh_diag(lambda d: num(d, key) >= num(base, key) + len(cases))
     p.check(num(d, key) == num(base, key) + len(cases), f"{key!r} {base.get(key)} -> {d.get(key)}")
     _alive(graph, "controller_node", p)
@@ -1114,7 +1114,7 @@ def test_reeling_answers_malformed_drums_with_the_last_torque(graph):
         h.k += 1  # the bad message takes a stamp of its own
         last, bad_ns = h.last_torque, h.k * DT_NS
         _held(h.exchange(make(h.k * DT), p, what), bad_ns, last, what, p)
-    key = "rejected drums"
+    key = "rejected_drums"
     d = h.fresh_diag(lambda d: num(d, key) >= num(base, key) + len(cases))
     p.check(num(d, key) == num(base, key) + len(cases), f"{key!r} {base.get(key)} -> {d.get(key)}")
     _alive(graph, "reeling_node", p)
@@ -1185,7 +1185,7 @@ def test_reeling_refuses_unknown_phases(graph):
     p = Problems()
     base = h.fresh_diag()
     phase = base.get("phase")
-    key = "rejected phases"
+    key = "rejected_phases"
     # one at a time: the phase topic keeps the last message only (depth 1)
     for i, s in enumerate(("bogus", "", "Traction", "retraction ")):
         h.pub_phase.publish(String(data=s))

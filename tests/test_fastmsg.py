@@ -422,7 +422,7 @@ def test_estimator_refuses_malformed_input_as_before(ros):
     for cb, m in bad:
         cb(serialize_message(m))
     node._on_angles(b"\x00\x01\x00\x00garbage")
-    assert node.counters == {"rejected /gu/line_angles": 3, "rejected /gu/drums": 2}
+    assert node.counters == {"rejected_line_angles": 3, "rejected_drums": 2}
     assert node.pub_est.sent == [] and node.pub_wind.sent == []
     assert "cannot decode" in node.diag_message
     # a drums message without the load cell (a standard publisher's other layout) is taken
@@ -464,9 +464,9 @@ def test_controller_fast_path_publishes_what_the_slow_path_does(ros):
         # an estimate with an infinite value is refused and answered neutral, no state
         outs.append((t, fast.last if fast.counters.get("commands", 0) > n else None))
     assert fast.counters == slow.counters
-    refused = fast.counters.get("rejected estimates (infinite)", 0)
+    refused = fast.counters.get("rejected_estimates_infinite", 0)
     assert fast.counters["commands"] + refused == 799 and refused > 0
-    assert fast.counters["rejected estimates (unknown values: neutral)"] > 0
+    assert fast.counters["rejected_estimates_unknown_values"] > 0
     cmds = fast.pub_cmd.decoded(JointState)
     states = fast.pub_state.decoded(JointState)
     assert all(isinstance(x, bytes) for x in fast.pub_cmd.sent + fast.pub_state.sent)
@@ -507,7 +507,7 @@ def test_controller_answers_malformed_estimates_with_neutral_steering(ros):
         b"\x01",
     ):
         node._on_estimate(data)
-    assert node.counters == {"commands": 1, "rejected estimates": 4}
+    assert node.counters == {"commands": 1, "rejected_estimates": 4}
     cmds = node.pub_cmd.decoded(JointState)
     assert [itf.stamp_ns(m.header.stamp) for m in cmds] == [
         500_000_000,
@@ -563,7 +563,7 @@ def test_reeling_answers_malformed_drums_with_the_last_command(ros):
     node._on_drums(serialize_message(itf.joint_state(0.02, ("main",), [60.0], [1.0], [1.0])))
     node._on_drums(serialize_message(itf.joint_state(0.03, itf.DRUM_NAMES, [60.0] * 3, [1.0] * 3)))
     node._on_drums(b"\x00\x01\x00\x00" + struct.pack("<iI", 0, 40_000_000))
-    assert node.counters == {"commands": 1, "rejected drums": 3}
+    assert node.counters == {"commands": 1, "rejected_drums": 3}
     cmds = node.pub_cmd.decoded(JointState)
     assert [itf.stamp_ns(m.header.stamp) for m in cmds] == [
         10_000_000,

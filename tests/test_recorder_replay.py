@@ -34,6 +34,7 @@ from std_msgs.msg import String
 
 from kite_gu import bag
 from kite_gu.ros import interface as itf
+from kite_gu.ros.vocab import topic_key
 
 pytestmark = pytest.mark.integration
 
@@ -217,11 +218,11 @@ def recorded(ros):
         time.sleep(0.002)  # a 500 Hz "simulation" (pacing only, nothing waits on it)
     expected = {itf.CLOCK: N, JOINTS: N, WIND: N, PHASE: 2}
     wait_for(
-        lambda: all(diag.get("rec_a", t) >= c for t, c in expected.items()),
+        lambda: all(diag.get("rec_a", topic_key("received", t)) >= c for t, c in expected.items()),
         20.0,
         f"the recorder's /diagnostics to report {expected}",
     )
-    received = {t: diag.get("rec_a", t) for t in expected}
+    received = {t: diag.get("rec_a", topic_key("received", t)) for t in expected}
     rc = ros.finish(rec, signal.SIGINT)
     ros.drop(n)  # its latched publisher must not feed the replay test
     return {"path": out, "rc": rc, "log": ros.output(rec), "expected": expected, "rx": received}

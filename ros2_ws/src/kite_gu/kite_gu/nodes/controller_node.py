@@ -188,7 +188,7 @@ class ControllerNode(KiteNode):
             msg = None
         est = codecs.estimate_from_message(msg) if msg is not None else None
         if est is None:
-            self.count("rejected estimates")
+            self.count("rejected_estimates")
             self.diag_message = "rejected a malformed estimate"
             if msg is not None:
                 self._send(msg.header.stamp.sec, msg.header.stamp.nanosec, 0.0)
@@ -204,19 +204,19 @@ class ControllerNode(KiteNode):
         ns = sec * 1_000_000_000 + nsec
         if ns <= self._last_ns:
             # repeated or going backwards: the supervisor's time never runs back
-            self.count("rejected estimates (stamp not newer)")
+            self.count("rejected_estimates_not_newer")
             self.diag_message = "rejected an estimate whose stamp is not newer than the last"
             return self._send(sec, nsec, 0.0)
         used = (est.theta, est.phi, est.r, est.theta_dot, est.phi_dot, est.gamma, est.phi_w)
         if any(x in _INFS for x in used) or est.gamma_r in _INFS:
             # an infinite value is never an estimate (NaN means "not known": the supervisor
             # answers it with neutral steering)
-            self.count("rejected estimates (infinite)")
+            self.count("rejected_estimates_infinite")
             self.diag_message = "rejected an estimate with an infinite value"
             return self._send(sec, nsec, 0.0)
         if any(x != x for x in used):
             # taken (the supervisor answers "not known" with neutral steering), but reported
-            self.count("rejected estimates (unknown values: neutral)")
+            self.count("rejected_estimates_unknown_values")
         self._last_ns = ns
         out = self.sup.update(est.t, est)
         self.last = out

@@ -96,7 +96,7 @@ class EstimatorNode(KiteNode):
 
     # ------------------------------------------------------------------------- inputs
     def _reject(self, topic: str, why: str) -> None:
-        self.count(f"rejected {topic}")
+        self.count(f"rejected_{topic.rsplit('/', 1)[-1]}")  # rejected_line_angles, _drums
         self.diag_message = f"rejected {topic}: {why}"
         self.get_logger().warning(f"rejected {topic}: {why}", throttle_duration_sec=5.0)
 
@@ -110,7 +110,7 @@ class EstimatorNode(KiteNode):
     def _on_phase(self, msg: String) -> None:
         phase = Phase.parse(msg.data)
         if phase is None:
-            self.count("rejected phases")
+            self.count("rejected_phases")
             self.diag_message = f"rejected phase {msg.data!r}"
             return
         self.phase = phase
@@ -266,7 +266,7 @@ class EstimatorNode(KiteNode):
             "phi_w": e.phi_w,
             "c": e.c,
             "traction_valid": e.traction_valid,
-            **{f"core rejected {k}": v for k, v in self.est.rejections.items()},
+            **{f"core_rejected_{k}": v for k, v in self.est.rejections.items()},
         }
 
 

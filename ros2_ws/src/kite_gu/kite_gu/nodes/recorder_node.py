@@ -36,8 +36,9 @@ offers them again).
 The node itself does not use sim time (its discovery, flush and diagnostics timers run on the
 wall clock). On SIGINT/SIGTERM the writer is closed (``metadata.yaml`` complete) and the node
 exits 0 after logging a per-topic summary. ``/diagnostics`` (1 Hz wall) carries the received
-count of each topic (key: the topic name), ``messages``, ``flushed`` (messages known to be in
-closed chunks on disk), ``chunks`` and ``clock`` (latest sim time [s]).
+count of each topic (key ``received_<topic>``, e.g. ``received_gu_drums``), ``messages``,
+``flushed`` (messages known to be in closed chunks on disk), ``chunks`` and ``clock`` (latest
+sim time [s]).
 
     ros2 run kite_gu recorder_node --ros-args -p output:=bags/run1
 """
@@ -56,6 +57,7 @@ from kite_gu import bag as kbag
 from kite_gu.ros import interface as itf
 from kite_gu.ros.codecs import clock_ns
 from kite_gu.ros.node_base import KiteNode, declare, read_only_guard, run_node
+from kite_gu.ros.vocab import topic_key
 
 NAME = "recorder_node"
 
@@ -353,7 +355,7 @@ class RecorderNode(KiteNode):
         if self.skipped:
             values["skipped"] = ", ".join(sorted(self.skipped))
         for name in sorted(self.topics):
-            values[name] = self.topics[name].count
+            values[topic_key("received", name)] = self.topics[name].count
         return values
 
     # -------------------------------------------------------------------------- closing

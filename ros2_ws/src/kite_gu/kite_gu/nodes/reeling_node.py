@@ -82,7 +82,7 @@ class ReelingNode(KiteNode):
     def _on_phase(self, msg: String) -> None:
         phase = Phase.parse(msg.data)
         if phase is None:
-            self.count("rejected phases")
+            self.count("rejected_phases")
             self.diag_message = f"rejected phase {msg.data!r}"
             return
         self.phase = phase
@@ -90,7 +90,7 @@ class ReelingNode(KiteNode):
     def _on_scale(self, msg: Float64) -> None:
         v = msg.data
         if not (0.0 <= v <= 1.0):
-            self.count("rejected reel_in_scale")
+            self.count("rejected_reel_in_scale")
             self.diag_message = f"rejected reel_in_scale {v!r} (expected 0..1)"
             return
         self.reel_in_scale = v
@@ -98,7 +98,7 @@ class ReelingNode(KiteNode):
     def _on_speed(self, msg: Float64) -> None:
         v = msg.data
         if not (0.0 < v < 20.0):
-            self.count("rejected reel_in_speed")
+            self.count("rejected_reel_in_speed")
             self.diag_message = f"rejected reel_in_speed {v!r} (expected 0 < v < 20 m/s)"
             return
         self.reel_in_speed = v
@@ -125,7 +125,7 @@ class ReelingNode(KiteNode):
                 stamp = msg.header.stamp
                 return self._answer(stamp.sec, stamp.nanosec, c.t, c.velocity[0], c.effort[0])
             why = c.error
-        self.count("rejected drums")
+        self.count("rejected_drums")
         self.diag_message = f"rejected /gu/drums: {why}"
         torque = self.reel.torque if self.reel.torque == self.reel.torque else 0.0
         if msg is not None:
@@ -140,13 +140,13 @@ class ReelingNode(KiteNode):
         ns = sec * 1_000_000_000 + nsec
         if ns <= self._last_ns:
             # repeated or going backwards: the reeling's clock (ramps, slew) never runs back
-            self.count("rejected drums (stamp not newer)")
+            self.count("rejected_drums_not_newer")
             self.diag_message = "rejected /gu/drums whose stamp is not newer than the last"
             torque = self.reel.torque if self.reel.torque == self.reel.torque else 0.0
             return self._send(sec, nsec, torque)
         self._last_ns = ns
         if not (math.isfinite(speed) and math.isfinite(force)):
-            self.count("drums with non-finite speed or force")
+            self.count("drums_non_finite")
         phase = self.phase.value
         out = self.reel.update(t, phase, speed, force, self.reel_in_scale, self.reel_in_speed)
         self.last = out

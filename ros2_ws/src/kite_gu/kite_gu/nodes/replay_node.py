@@ -42,10 +42,11 @@ lockstep : str
     next sample), whatever the machine's load
 lockstep_timeout : float
     wait at most this long [s] (default 2.0) for one answer; then go on (counted in the
-    diagnostics, ``lockstep timeouts``)
+    diagnostics, ``lockstep_timeouts``)
 
 The node runs on the wall clock (no ``use_sim_time``). ``/diagnostics`` (1 Hz) carries the
-published count of each topic (key: the output topic name), ``state`` and ``bag_time`` [s].
+published count of each topic (key ``published_<output topic>``, e.g. ``published_gu_drums``),
+``generated_clock`` (the ``/clock`` messages it made), ``state`` and ``bag_time`` [s].
 
     ros2 run kite_gu replay_node --ros-args -p bag:=bags/run1 -p rate:=2.0
 """
@@ -70,6 +71,7 @@ from kite_gu.ros import interface as itf
 from kite_gu.ros import spin
 from kite_gu.ros.fastmsg import header_stamp_ns
 from kite_gu.ros.node_base import KiteNode, declare, read_only_guard
+from kite_gu.ros.vocab import topic_key
 
 NAME = "replay_node"
 ACK_TIMEOUT = 5.0  # [s] at the end, for reliable subscribers to acknowledge
@@ -388,12 +390,12 @@ class ReplayNode(KiteNode):
             "state": self.state,
             "rate": self.rate,
             "bag_time": self.bag_time * 1e-9,
-            "/clock published": self.clock_count,
+            "generated_clock": self.clock_count,
         }
         if self.lockstep:
-            values["lockstep timeouts"] = self.lockstep_timeouts
+            values["lockstep_timeouts"] = self.lockstep_timeouts
         for o in self.outs.values():
-            values[o.topic] = o.count
+            values[topic_key("published", o.topic)] = o.count
         return values
 
 
