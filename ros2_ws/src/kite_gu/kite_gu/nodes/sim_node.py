@@ -19,6 +19,12 @@ Start-up
     first samples are not lost to discovery). After the timeout it starts anyway, with a
     warning.
 
+Commands and stepping
+    The acceptance of the commands (source, freshness, latency) and the lockstep state
+    machine below are :mod:`kite_gu.ros.lockstep` (plain Python, wall times as arguments);
+    this node decodes the commands of both topics in one callback, hands them over, steps the
+    simulator and publishes.
+
 Lockstep (``sim.mode: lockstep``)
     At start it publishes ``/clock = 0`` and the truth at ``t = 0``, then integrates the first
     period at once with the commands the in-process runner starts with (``delta_ref = 0``,
@@ -61,6 +67,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from dataclasses import dataclass
 
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
@@ -73,9 +80,8 @@ from kite_gu.core.faults import FaultInjector
 from kite_gu.core.params import SystemParams
 from kite_gu.core.sensors import Measurements
 from kite_gu.core.simulator import Commands, Simulator, Truth
-from kite_gu.ros import codecs
+from kite_gu.ros import codecs, lockstep
 from kite_gu.ros import interface as itf
-from kite_gu.ros.latency import LatencyTracker
 from kite_gu.ros.node_base import KiteNode, run_node
 from kite_gu.ros.vocab import ERROR, OK, WARN
 
@@ -94,6 +100,23 @@ SECTIONS = (
 RUNTIME_PARAMS = ("lockstep_deadline", "realtime_factor", "duration")
 _POLL = 0.05  # [s] wall period of the start-up / deadline checks (at most)
 _NAN = math.nan
+
+
+@dataclass(frozen=True)
+class _CommandTopic:
+    """A command topic: its name, its key in kite_gu.ros.lockstep and the diagnostics, its
+    joint names, and which array holds the value (0 position, 2 effort)."""
+
+    topic: str
+    key: str
+    names: tuple[str, ...]
+    which: int
+
+
+COMMANDS = (
+    _CommandTopic(itf.STEERING_CMD, lockstep.STEERING, itf.STEERING_NAMES, 0),
+    _CommandTopic(itf.MAIN_DRUM_CMD, lockstep.MAIN_DRUM, itf.MAIN_DRUM_NAMES, 2),
+)
 
 
 class SimNode(KiteNode):
@@ -133,38 +156,24 @@ class SimNode(KiteNode):
         self.w_state = codecs.sim_state_wire()
         self.force = _NAN  # last load-cell sample [N]
 
-        # --- commands: last valid value per topic, and the value for the pending step
-        self.last_delta = 0.0
-        self.last_torque = float(p.control.reeling.torque_min)
-        self.step_delta: float | None = None
-        self.step_torque: float | None = None
-        self.last_cmd_ns = {"steering_cmd": -1, "main_drum_cmd": -1}  # last applied stamps
-        self.owner: dict[str, str | None] = {}  # command topic -> the source followed
-        self.owner_seen: dict[str, float] = {}  # wall time of its last command
-        # control latency: samples of step k published -> first command stamped t_k arrives
-        self.lat_steering = LatencyTracker(self.dt_ns)
-        self.lat_main_drum = LatencyTracker(self.dt_ns)
-        self.create_subscription(
-            JointState, itf.STEERING_CMD, self.guarded(self._on_steering), itf.STREAM_QOS, raw=True
+        # --- commands and stepping: the protocol is kite_gu.ros.lockstep's, without ROS
+        self.lock = lockstep.Lockstep(
+            self.mode,
+            self.dt_ns,
+            0.0,
+            float(p.control.reeling.torque_min),
+            p.sim.command_source_timeout,
+            self.count,
         )
-        self.create_subscription(
-            JointState,
-            itf.MAIN_DRUM_CMD,
-            self.guarded(self._on_main_drum),
-            itf.STREAM_QOS,
-            raw=True,
-        )
-
-        # --- loop state
-        self.k = 0  # index of the last published step (t_k = k dt)
-        self.t_k_ns = 0
-        self.state = "waiting"  # waiting -> running -> ended
-        self.ended = ""
-        self.crashed = False
-        self.deadline = math.inf  # wall [s, monotonic] of the pending step's deadline
+        for spec in COMMANDS:
+            self.create_subscription(
+                JointState,
+                spec.topic,
+                self.guarded(self._command_callback(spec)),
+                itf.STREAM_QOS,
+                raw=True,
+            )
         self.t_wall_start = time.monotonic()
-        self.t_wall_run = math.nan  # wall time stepping began
-        self.t_wall_end = math.nan
         self.startup_warning = ""
         self.command_publishers_warning = ""
         self.step_timer = None
@@ -203,90 +212,29 @@ class SimNode(KiteNode):
         self.diag_message = f"rejected {topic}: {why}"
         self.get_logger().warning(f"rejected {topic}: {why}", throttle_duration_sec=1.0)
 
-    def _command(
-        self, data: bytes, topic: str, names: tuple[str, ...], which: int
-    ) -> tuple[int, float] | None:
-        """Stamp [ns] and value (``position[0]``: which = 0, ``effort[0]``: 2) of a command,
-        or ``None`` after rejecting it."""
-        cmd = codecs.decode_command(data, names, which)
+    def _command_callback(self, spec: _CommandTopic):
+        def on_command(data: bytes) -> None:
+            self._on_command(spec, data)
+
+        on_command.__name__ = f"_on_command[{spec.key}]"
+        return on_command
+
+    def _on_command(self, spec: _CommandTopic, data: bytes) -> None:
+        """A command on either topic: decoded (a malformed one is rejected), accepted or not
+        by the lockstep logic; the second answer of a lockstep step steps at once."""
+        cmd = codecs.decode_command(data, spec.names, spec.which)
         if isinstance(cmd, str):
-            self._reject(topic, cmd)
-            return None
-        if not self._source_ok(topic, cmd.source):
-            return None
-        return cmd.ns, cmd.value
-
-    def _source_ok(self, topic: str, source: str | None) -> bool:
-        """One command source per topic: the first one heard; another takes over only after
-        the current one was silent for ``sim.command_source_timeout`` (a restarted node).
-        Commands from any other source are ignored, counted and reported."""
-        now = time.monotonic()
-        owner = self.owner.get(topic)
-        if source == owner:
-            self.owner_seen[topic] = now
-            return True
-        silent = now - self.owner_seen.get(topic, -math.inf)
-        if owner is None or silent > self.params.sim.command_source_timeout:
-            if owner is not None:
-                self.get_logger().warning(
-                    f"{topic}: command source {owner!r} silent for {silent:.2f} s; following "
-                    f"{source!r}"
-                )
-                self.count("source_changes")
-            self.owner[topic] = source
-            self.owner_seen[topic] = now
-            return True
-        self.count("ignored_commands")
-        self.count(f"ignored_{topic}")
-        self.diag_message = f"ignored {topic} from {source!r} (following {owner!r})"
-        self.get_logger().warning(
-            f"ignored {topic} from a second source {source!r}; following {owner!r}",
-            throttle_duration_sec=1.0,
-        )
-        return False
-
-    def _fresh(self, topic: str, ns: int) -> bool:
-        """A command is applied only if its stamp is newer than the last applied one on its
-        topic and not after the last published step; others are dropped and counted."""
-        if ns <= self.last_cmd_ns[topic]:
-            self.count("stale_commands")
-            self.count(f"stale_{topic}")
-            self.diag_message = f"dropped {topic} stamped {ns * 1e-9:.3f} s: not newer"
-            return False
-        if ns > self.t_k_ns:
-            self.count("future_commands")
-            self.diag_message = f"dropped {topic} stamped {ns * 1e-9:.3f} s: after the last step"
-            return False
-        self.last_cmd_ns[topic] = ns
-        return True
-
-    def _on_steering(self, data: bytes) -> None:
-        cmd = self._command(data, "steering_cmd", itf.STEERING_NAMES, 0)
-        if cmd is None or not self._fresh("steering_cmd", cmd[0]):
-            return
-        ns, self.last_delta = cmd
-        self.lat_steering.arrived(ns, time.monotonic())
-        if self.state == "running" and self.mode == "lockstep" and self.step_delta is None:
-            if ns == self.t_k_ns:
-                self.step_delta = self.last_delta
-                if self.step_torque is not None:
-                    self._lockstep_advance()
-                return
-            self.count("late_commands")
-
-    def _on_main_drum(self, data: bytes) -> None:
-        cmd = self._command(data, "main_drum_cmd", itf.MAIN_DRUM_NAMES, 2)
-        if cmd is None or not self._fresh("main_drum_cmd", cmd[0]):
-            return
-        ns, self.last_torque = cmd
-        self.lat_main_drum.arrived(ns, time.monotonic())
-        if self.state == "running" and self.mode == "lockstep" and self.step_torque is None:
-            if ns == self.t_k_ns:
-                self.step_torque = self.last_torque
-                if self.step_delta is not None:
-                    self._lockstep_advance()
-                return
-            self.count("late_commands")
+            return self._reject(spec.key, cmd)
+        v = self.lock.command(spec.key, cmd.ns, cmd.value, cmd.source, time.monotonic())
+        if v.log:
+            if v.log_throttled:
+                self.get_logger().warning(v.log, throttle_duration_sec=1.0)
+            else:
+                self.get_logger().warning(v.log)
+        if v.message:
+            self.diag_message = v.message
+        if v.step_complete:
+            self._lockstep_advance()
 
     # ------------------------------------------------------------------------------ loop
     def _ready(self) -> tuple[bool, str]:
@@ -321,7 +269,7 @@ class SimNode(KiteNode):
     def _on_check(self) -> None:
         """Wall timer: start-up, and the lockstep deadline."""
         now = time.monotonic()
-        if self.state == "waiting":
+        if self.lock.state == lockstep.WAITING:
             ok, why = self._ready()
             if not ok:
                 if now - self.t_wall_start < self.params.sim.startup_timeout:
@@ -332,20 +280,14 @@ class SimNode(KiteNode):
                     f" {why}"
                 )
             self._start()
-        elif self.state == "running" and self.mode == "lockstep" and now >= self.deadline:
-            self.count("missed_deadlines")
-            if self.step_delta is None:
-                self.count("missed_steering_cmd")
-            if self.step_torque is None:
-                self.count("missed_main_drum_cmd")
+        elif self.lock.deadline_passed(now):
             self._lockstep_advance()
 
     def _start(self) -> None:
-        self.state = "running"
-        self.t_wall_run = time.monotonic()
+        self.lock.start(time.monotonic())
         self.get_logger().info("starting")
         self._publish(self.sim.truth, None)  # t = 0: /clock and the truth
-        if self.mode == "lockstep":
+        if self.mode == lockstep.LOCKSTEP:
             self._lockstep_advance()  # the first period with the default commands
         else:
             period = self.dt / self.params.sim.realtime_factor
@@ -354,24 +296,17 @@ class SimNode(KiteNode):
             )
 
     def _lockstep_advance(self) -> None:
-        while True:
-            d = self.last_delta if self.step_delta is None else self.step_delta
-            tq = self.last_torque if self.step_torque is None else self.step_torque
-            self.step_delta = self.step_torque = None
-            if not self._step(d, tq):
-                return
-            self.deadline = time.monotonic() + self.params.sim.lockstep_deadline
-            if self.step_delta is None or self.step_torque is None:
-                return  # wait for the answers (else nothing was published to answer: go on)
+        self.lock.advance(self._step, time.monotonic, self.params.sim.lockstep_deadline)
 
     def _realtime_step(self) -> None:
-        if self.state == "running":
-            self._step(self.last_delta, self.last_torque)
+        commands = self.lock.realtime_commands()
+        if commands is not None:
+            self._step(*commands)
 
     def _step(self, delta_ref: float, torque: float) -> bool:
         """Integrate one period and publish step ``k + 1``; whether to go on."""
         if self.faults.faults:
-            t = self.t_k_ns * 1e-9
+            t = self.lock.t_k_ns * 1e-9
             delta_ref, torque = self.faults.commands(t, delta_ref, torque)
             self._report_faults(t + self.dt)
         try:
@@ -381,19 +316,10 @@ class SimNode(KiteNode):
             return False
         if self.faults.faults:
             meas = self.faults.measurements(meas)
-        self.k += 1
-        self.t_k_ns = self.k * self.dt_ns
+        # only samples that are published can be answered (kite_gu.ros.lockstep)
+        self.lock.stepped(meas.line_angles is not None, meas.drums is not None)
         self._publish(truth, meas)
-        if self.mode == "lockstep":
-            # Only samples that were published can be answered: without drums (a dropout, a
-            # slower sensor) the reeling has nothing to answer, without drums and line angles
-            # the estimator neither; those commands stay as they are, without a wait.
-            if meas.drums is None:
-                self.step_torque = self.last_torque
-                if meas.line_angles is None:
-                    self.step_delta = self.last_delta
-        duration = self.params.sim.duration
-        if duration > 0.0 and self.t_k_ns >= int(round(duration * 1e9)) - self.dt_ns // 2:
+        if self.lock.duration_reached(self.params.sim.duration):
             self._end("duration", crashed=False)
             return False
         return True
@@ -412,29 +338,25 @@ class SimNode(KiteNode):
         self.faults_active = now
 
     def _end(self, reason: str, crashed: bool) -> None:
-        self.state = "ended"
-        self.ended = reason
-        self.crashed = crashed
-        self.deadline = math.inf
-        self.t_wall_end = time.monotonic()
+        self.lock.end(reason, crashed, time.monotonic())
         if self.step_timer is not None:
             self.step_timer.cancel()
-        t = self.t_k_ns * 1e-9
+        t, k = self.lock.t_k_ns * 1e-9, self.lock.k
         if crashed:
             self.diag_level = ERROR
             self.diag_message = f"simulation ended: {reason}"
             self.get_logger().error(
-                f"simulation ended after t = {t:.3f} s (step {self.k}): {reason}; not stepping"
+                f"simulation ended after t = {t:.3f} s (step {k}): {reason}; not stepping"
             )
         else:
             self.diag_message = f"done: sim.duration = {t:g} s reached"
-            self.get_logger().info(f"sim.duration reached at t = {t:.3f} s (step {self.k})")
+            self.get_logger().info(f"sim.duration reached at t = {t:.3f} s (step {k})")
         self._publish_diagnostics()
 
     # --------------------------------------------------------------------------- publish
     def _publish(self, tr: Truth, meas: Measurements | None) -> None:
         """``/clock``, the samples due and the truth of step ``k``."""
-        sec, nsec = divmod(self.t_k_ns, 1_000_000_000)
+        sec, nsec = divmod(self.lock.t_k_ns, 1_000_000_000)
         self.pub_clock.publish(self.w_clock.encode(sec, nsec))
         if meas is not None:  # in the order of interface.SENSOR_ORDER
             if meas.load_cell is not None:
@@ -449,9 +371,7 @@ class SimNode(KiteNode):
             if s is not None:
                 effort = (self.force, _NAN, _NAN)
                 self.pub_drums.publish(self.w_drums.encode(sec, nsec, s.lengths, s.speeds, effort))
-            now = time.monotonic()
-            self.lat_steering.sent(self.t_k_ns, now)
-            self.lat_main_drum.sent(self.t_k_ns, now)
+            self.lock.samples_sent(time.monotonic())
         # truth
         self.pub_odom.publish(self.w_odom.encode(sec, nsec, tr.position, tr.velocity))
         self.pub_sim_wind.publish(self.w_sim_wind.encode(sec, nsec, tr.wind_at_kite))
@@ -475,7 +395,7 @@ class SimNode(KiteNode):
         self._check_command_publishers()
         if self.command_publishers_warning:
             self.get_logger().warning(self.command_publishers_warning, throttle_duration_sec=5.0)
-        if self.state == "ended" and self.crashed:
+        if self.lock.state == lockstep.ENDED and self.lock.crashed:
             self.diag_level = ERROR
         elif (
             self.startup_warning
@@ -493,31 +413,26 @@ class SimNode(KiteNode):
 
     def real_time_factor(self) -> float:
         """Sim seconds per wall second since stepping began (NaN before)."""
-        if math.isnan(self.t_wall_run):
-            return _NAN
-        end = self.t_wall_end if self.state == "ended" else time.monotonic()
-        wall = end - self.t_wall_run
-        return self.t_k_ns * 1e-9 / wall if wall > 0.0 else _NAN
+        return self.lock.real_time_factor(time.monotonic())
 
     def diagnostic_values(self) -> dict:
+        lock = self.lock
         values = {
             "mode": self.mode,
-            "state": self.state,
-            "steps": self.k,
-            "sim_time": self.t_k_ns * 1e-9,
+            "state": lock.state,
+            "steps": lock.k,
+            "sim_time": lock.t_k_ns * 1e-9,
             "real_time_factor": self.real_time_factor(),
-            "ended": self.ended,
+            "ended": lock.ended,
             "faults_active": ", ".join(self.faults_active) or "none",
             "faults_configured": len(self.faults.faults),
-            "command_sources": ", ".join(f"{k}={v}" for k, v in self.owner.items()) or "none",
+            "command_sources": lock.command_sources(),
             "command_publishers": self.command_publishers_warning or "one per topic",
         }
         for key in ("missed_deadlines", "rejected_commands"):
             values.setdefault(key, self.counters.get(key, 0))
-        for topic, tracker in (
-            ("steering_cmd", self.lat_steering),
-            ("main_drum_cmd", self.lat_main_drum),
-        ):
+        for topic in lockstep.TOPICS:
+            tracker = lock.gates[topic].latency
             lat = tracker.summary()
             values[f"latency_{topic}_p50_ms"] = lat["p50_ms"]
             values[f"latency_{topic}_p99_ms"] = lat["p99_ms"]
