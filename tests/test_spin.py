@@ -116,3 +116,47 @@ def test_container_refuses_unknown_nodes():
 
     assert container.main(["--nodes", "estimator_node,nope"]) == 2
     assert container.main([]) == 2
+
+
+def test_container_spins_its_nodes_and_stops_on_sigterm():
+    """Two nodes in one container process: both report on /diagnostics (1 Hz, so they are
+    spun), SIGTERM ends the process with exit 0."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    domain = domain_for("spin_container")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "kite_gu.apps.container", "--nodes", "controller_node,reeling_node"],
+        env=isolated_env(domain),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node("spin_container_probe", context=ctx)
+    seen: set[str] = set()
+    node.create_subscription(
+        DiagnosticArray, "/diagnostics", lambda m: seen.update(s.name for s in m.status), 10
+    )
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    want = {"kite_gu/controller_node", "kite_gu/reeling_node"}
+    try:
+        end = time.monotonic() + 30.0
+        while time.monotonic() < end and not want <= seen and proc.poll() is None:
+            ex.spin_once(timeout_sec=0.1)
+        assert want <= seen, (seen, proc.poll())
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=20.0)
+        assert proc.returncode == 0, out
+        assert "Traceback" not in out, out
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
