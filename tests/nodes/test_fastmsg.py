@@ -1,4 +1,5 @@
-"""kite_gu.ros.fastmsg and the fast paths of estimator_node, controller_node and reeling_node.
+"""kite_gu.ros.fastmsg, kite_gu.ros.codecs and the fast paths of estimator_node,
+controller_node and reeling_node.
 
 The fast paths publish patched serialized templates and read raw bytes; here everything they
 produce is decoded with ``rclpy.serialization.deserialize_message`` and compared field by
@@ -25,8 +26,9 @@ from kite_gu.core.estimator import Estimate
 from kite_gu.nodes import controller_node as cn
 from kite_gu.nodes import estimator_node as en
 from kite_gu.nodes import reeling_node as rn
-from kite_gu.ros import fastmsg
+from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
+from kite_gu.ros.vocab import Phase
 
 N_EST = len(itf.ESTIMATE_NAMES)
 FRAME_IDS = [
@@ -373,9 +375,9 @@ def test_estimator_fast_path_publishes_what_the_slow_path_does(ros):
     assert len(est) == len(wind) == len(seen)
     assert all(isinstance(x, bytes) for x in fast.pub_est.sent + fast.pub_wind.sent)
     for (t, e), m, w in zip(seen, est, wind, strict=True):
-        assert_same_joint_state(m, en.estimate_message(e))
-        assert_same_vector(w, en.wind_message(t, e))
-        assert_same_estimate(en.estimate_from_message(m), e)
+        assert_same_joint_state(m, codecs.estimate_message(e))
+        assert_same_vector(w, codecs.wind_message(t, e))
+        assert_same_estimate(codecs.estimate_from_message(m), e)
     for a, b in zip(est, slow.pub_est.decoded(JointState), strict=True):
         assert_same_joint_state(a, b)
     assert any(m.header.frame_id for m in est)  # rejected inputs were listed
@@ -420,7 +422,7 @@ def test_estimator_refuses_malformed_input_as_before(ros):
     for cb, m in bad:
         cb(serialize_message(m))
     node._on_angles(b"\x00\x01\x00\x00garbage")
-    assert node.counters == {"rejected /gu/line_angles": 3, "rejected /gu/drums": 2}
+    assert node.counters == {"rejected_line_angles": 3, "rejected_drums": 2}
     assert node.pub_est.sent == [] and node.pub_wind.sent == []
     assert "cannot decode" in node.diag_message
     # a drums message without the load cell (a standard publisher's other layout) is taken
@@ -462,9 +464,9 @@ def test_controller_fast_path_publishes_what_the_slow_path_does(ros):
         # an estimate with an infinite value is refused and answered neutral, no state
         outs.append((t, fast.last if fast.counters.get("commands", 0) > n else None))
     assert fast.counters == slow.counters
-    refused = fast.counters.get("rejected estimates (infinite)", 0)
+    refused = fast.counters.get("rejected_estimates_infinite", 0)
     assert fast.counters["commands"] + refused == 799 and refused > 0
-    assert fast.counters["rejected estimates (unknown values: neutral)"] > 0
+    assert fast.counters["rejected_estimates_unknown_values"] > 0
     cmds = fast.pub_cmd.decoded(JointState)
     states = fast.pub_state.decoded(JointState)
     assert all(isinstance(x, bytes) for x in fast.pub_cmd.sent + fast.pub_state.sent)
@@ -482,7 +484,7 @@ def test_controller_fast_path_publishes_what_the_slow_path_does(ros):
         assert_same_joint_state(cmd, want)
         if out is not None:
             state = next(states_left)
-            assert_same_joint_state(state, cn.state_message(out, t))
+            assert_same_joint_state(state, codecs.controller_state_message(out, t))
             modes.add(state.header.frame_id)
     assert next(states_left, None) is None
     assert len(modes) > 1, modes
@@ -505,7 +507,7 @@ def test_controller_answers_malformed_estimates_with_neutral_steering(ros):
         b"\x01",
     ):
         node._on_estimate(data)
-    assert node.counters == {"commands": 1, "rejected estimates": 4}
+    assert node.counters == {"commands": 1, "rejected_estimates": 4}
     cmds = node.pub_cmd.decoded(JointState)
     assert [itf.stamp_ns(m.header.stamp) for m in cmds] == [
         500_000_000,
@@ -528,7 +530,7 @@ def test_reeling_fast_path_publishes_what_the_slow_path_does(ros):
         t = 0.01 * k
         if k % 150 == 0:
             phase = phases[(k // 150) % len(phases)]
-            fast.phase = slow.phase = phase
+            fast.phase = slow.phase = Phase(phase)
         speed = rng.uniform(-3.0, 3.0)
         data = serialize_message(_drums(rng, t, 60.0, speed, rng.uniform(0.0, 2000.0)))
         fast._on_drums(data)
@@ -548,7 +550,7 @@ def test_reeling_fast_path_publishes_what_the_slow_path_does(ros):
         want = itf.joint_state(t, itf.MAIN_DRUM_NAMES, effort=[torque])
         want.header.frame_id = fastmsg.source_id("reeling_node")  # the command's source
         assert_same_joint_state(cmd, want)
-        assert_same_joint_state(state, rn.state_message(out, t))
+        assert_same_joint_state(state, codecs.reeling_state_message(out, t))
         modes.add(state.header.frame_id)
     assert {"optimal", "hold_last", "reel_in_speed", "hold"} <= modes, modes
     fast.destroy_node()
@@ -561,7 +563,7 @@ def test_reeling_answers_malformed_drums_with_the_last_command(ros):
     node._on_drums(serialize_message(itf.joint_state(0.02, ("main",), [60.0], [1.0], [1.0])))
     node._on_drums(serialize_message(itf.joint_state(0.03, itf.DRUM_NAMES, [60.0] * 3, [1.0] * 3)))
     node._on_drums(b"\x00\x01\x00\x00" + struct.pack("<iI", 0, 40_000_000))
-    assert node.counters == {"commands": 1, "rejected drums": 3}
+    assert node.counters == {"commands": 1, "rejected_drums": 3}
     cmds = node.pub_cmd.decoded(JointState)
     assert [itf.stamp_ns(m.header.stamp) for m in cmds] == [
         10_000_000,
@@ -596,8 +598,8 @@ def test_when_connected_waits_for_the_partner_or_the_timeout(ros):
     pub = a.create_publisher(JointState, topic, itf.STREAM_QOS)
     lonely = a.create_publisher(JointState, topic + "_lonely", itf.STREAM_QOS)
     started = []
-    timer = fastmsg.when_connected(a, pub, answer, lambda: started.append("pub"), period=0.01)
-    fastmsg.when_connected(
+    timer = connect.when_connected(a, pub, answer, lambda: started.append("pub"), period=0.01)
+    connect.when_connected(
         a, lonely, answer, lambda: started.append("lonely"), timeout=0.3, period=0.01
     )
     assert timer is not None and started == []
@@ -622,9 +624,9 @@ def test_when_connected_waits_for_the_partner_or_the_timeout(ros):
         started == ["lonely", "pub"] and timer.is_canceled() and pub.get_subscription_count() == 2
     )
     # connected already: at once, no timer; without sim time: at once
-    assert fastmsg.when_connected(a, pub, answer, lambda: started.append("now")) is None
+    assert connect.when_connected(a, pub, answer, lambda: started.append("now")) is None
     wall_pub = wall.create_publisher(JointState, topic + "_wall", itf.STREAM_QOS)
-    assert fastmsg.when_connected(wall, wall_pub, answer, lambda: started.append("w")) is None
+    assert connect.when_connected(wall, wall_pub, answer, lambda: started.append("w")) is None
     assert started[-2:] == ["now", "w"]
     ex.shutdown()
     for n in (a, other, partner, wall):

@@ -11,10 +11,10 @@ The elevation controller's design (gains, ``delta_eq`` schedule) is computed at 
 configuration (the controller's model of the wing, ``config``); a configuration without a
 static position at the design point is refused at start.
 
-Speed (kite_gu.ros.fastmsg): the estimate is read from its raw bytes when it has the layout
-estimator_node publishes; anything else is decoded in full and checked as before. The
-steering command and the state are serialized templates (one per mode for the state) with
-the stamp and values patched in place, published as bytes.
+Speed (kite_gu.ros.fastmsg, the layouts in kite_gu.ros.codecs): the estimate is read from its
+raw bytes when it has the layout estimator_node publishes; anything else is decoded in full
+and checked as before. The steering command and the state are serialized templates (one per
+mode for the state) with the stamp and values patched in place, published as bytes.
 
 Lost input (``control.supervisor.input_timeout_wall``, wall clock): when no estimate arrives
 for that long, even with sim time standing still (a stopped estimator, a cut link), the node
@@ -29,7 +29,7 @@ kill:controller_node@T``).
 
 Start-up in lockstep (``use_sim_time``): ``/estimator/estimate`` is subscribed once
 ``/gu/steering_cmd`` is matched to the ground unit (a subscriber that publishes
-``/gu/line_angles``), at most 10 s after start (``fastmsg.when_connected``).
+``/gu/line_angles``), at most 10 s after start (``connect.when_connected``).
 """
 
 from __future__ import annotations
@@ -45,49 +45,12 @@ from std_msgs.msg import Float64, String
 from kite_gu.core import control as ctl
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.estimator import Estimate
-from kite_gu.nodes.estimator_node import (
-    ESTIMATE_READER,
-    estimate_from_arrays,
-    estimate_from_message,
-)
-from kite_gu.ros import fastmsg
+from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
+from kite_gu.ros.vocab import ERROR, OK, WARN, Phase
 
-_N_STATE = len(itf.CONTROLLER_NAMES)
 _INFS = (math.inf, -math.inf)
-
-
-def state_values(out: ctl.ControlOutput) -> tuple[float, ...]:
-    """``/controller/state`` positions (``interface.CONTROLLER_NAMES``) of a control step."""
-    return (
-        out.delta_ref,
-        out.gamma_ref,
-        out.error,
-        out.theta_ref,
-        out.target_phi,
-        out.target_theta,
-        out.side,
-        float(out.cycle),
-        out.feedforward,
-        out.k1,
-        out.k2,
-        float(ctl.PHASES.index(out.phase)),
-        out.reel_in_scale,
-        out.reel_in_speed,
-        out.integral,
-    )
-
-
-def state_message(out: ctl.ControlOutput, t: float) -> JointState:
-    """``/controller/state`` at ``t`` [s] as a message (the mode in ``header.frame_id``)."""
-    msg = itf.joint_state(t, itf.CONTROLLER_NAMES, state_values(out))
-    msg.header.frame_id = out.mode
-    return msg
-
-
-def _state_wire(mode: str) -> fastmsg.Wire:
-    return fastmsg.joint_wire(itf.CONTROLLER_NAMES, mode, position=_N_STATE)
 
 
 class ControllerNode(KiteNode):
@@ -106,10 +69,8 @@ class ControllerNode(KiteNode):
         self._scale = math.nan
         self._speed = math.nan
         # header.frame_id: this process as the command's source (sim_node arbitrates)
-        self._cmd_wire = fastmsg.joint_wire(
-            itf.STEERING_NAMES, fastmsg.source_id(self.get_name()), position=1
-        )
-        self._state_wires = fastmsg.WireCache(_state_wire)
+        self._cmd_wire = codecs.steering_cmd_wire(fastmsg.source_id(self.get_name()))
+        self._state_wires = fastmsg.WireCache(codecs.controller_state_wire)
         self._phase = ""
         self._publish_phase(self.sup.phase)
         self.last: ctl.ControlOutput | None = None
@@ -119,7 +80,7 @@ class ControllerNode(KiteNode):
         self._safe_timer = None
         self.watch_input(itf.ESTIMATE, self.params.control.supervisor.input_timeout_wall)
         # in lockstep, the estimates once the command reaches the ground unit
-        self._start_timer = fastmsg.when_connected(
+        self._start_timer = connect.when_connected(
             self, self.pub_cmd, itf.LINE_ANGLES, self._subscribe_inputs
         )
 
@@ -136,7 +97,7 @@ class ControllerNode(KiteNode):
         ).value
         if not phase:
             return
-        if phase not in ctl.PHASES:
+        if Phase.parse(phase) is None:
             raise SystemExit(self._fatal(f"resume_phase: {phase!r} is not one of {ctl.PHASES}"))
         if not (isinstance(cycle, int) and cycle >= 0):
             raise SystemExit(self._fatal(f"resume_cycle: expected an integer >= 0, got {cycle!r}"))
@@ -148,8 +109,8 @@ class ControllerNode(KiteNode):
         self.get_logger().warning(f"resuming in phase {phase}, cycle {cycle}, side {side:+g}")
 
     def on_input_lost(self, name: str, age: float) -> None:
-        self.diag_level, self.diag_message = 1, f"safe: no estimate for {age:.2f} s (wall)"
-        self._publish_phase(ctl.SAFE)
+        self.diag_level, self.diag_message = WARN, f"safe: no estimate for {age:.2f} s (wall)"
+        self._publish_phase(Phase.SAFE)
         self._send_neutral()
         self._safe_timer = self.create_timer(
             0.1, self.guarded(self._send_neutral), clock=self.steady
@@ -159,7 +120,7 @@ class ControllerNode(KiteNode):
         if self._safe_timer is not None:
             self.destroy_timer(self._safe_timer)
             self._safe_timer = None
-        self.diag_level, self.diag_message = 0, "ok"
+        self.diag_level, self.diag_message = OK, "ok"
 
     def _send_neutral(self) -> None:
         # stamped with the node's clock: in lockstep the sim time of the step the ground unit
@@ -191,8 +152,8 @@ class ControllerNode(KiteNode):
 
     def _publish_phase(self, phase: str) -> None:
         if phase != self._phase:
-            self._phase = phase
-            self.pub_phase.publish(String(data=phase))
+            self._phase = Phase(phase)
+            self.pub_phase.publish(String(data=self._phase.value))
             self.get_logger().info(f"phase: {phase}")
 
     def _publish_scale(self, scale: float) -> None:
@@ -213,11 +174,11 @@ class ControllerNode(KiteNode):
     def _on_estimate(self, data: bytes) -> None:
         self.fed(itf.ESTIMATE)
         self._pending = fastmsg.read_stamp(data)  # answered neutral if the step fails
-        r = ESTIMATE_READER.read(data)
+        r = codecs.ESTIMATE_READER.read(data)
         if r is None:
             return self._on_estimate_slow(data)
         sec, nsec, frame_id, p, v, a = r
-        self._control(sec, nsec, estimate_from_arrays(sec + nsec * 1e-9, frame_id, p, v, a))
+        self._control(sec, nsec, codecs.estimate_from_arrays(sec + nsec * 1e-9, frame_id, p, v, a))
 
     def _on_estimate_slow(self, data: bytes) -> None:
         """Anything the fast reader does not take: the full decoder and the checks."""
@@ -225,9 +186,9 @@ class ControllerNode(KiteNode):
             msg = deserialize_message(data, JointState)
         except Exception:  # noqa: BLE001 - whatever the decoder refuses is malformed
             msg = None
-        est = estimate_from_message(msg) if msg is not None else None
+        est = codecs.estimate_from_message(msg) if msg is not None else None
         if est is None:
-            self.count("rejected estimates")
+            self.count("rejected_estimates")
             self.diag_message = "rejected a malformed estimate"
             if msg is not None:
                 self._send(msg.header.stamp.sec, msg.header.stamp.nanosec, 0.0)
@@ -243,19 +204,19 @@ class ControllerNode(KiteNode):
         ns = sec * 1_000_000_000 + nsec
         if ns <= self._last_ns:
             # repeated or going backwards: the supervisor's time never runs back
-            self.count("rejected estimates (stamp not newer)")
+            self.count("rejected_estimates_not_newer")
             self.diag_message = "rejected an estimate whose stamp is not newer than the last"
             return self._send(sec, nsec, 0.0)
         used = (est.theta, est.phi, est.r, est.theta_dot, est.phi_dot, est.gamma, est.phi_w)
         if any(x in _INFS for x in used) or est.gamma_r in _INFS:
             # an infinite value is never an estimate (NaN means "not known": the supervisor
             # answers it with neutral steering)
-            self.count("rejected estimates (infinite)")
+            self.count("rejected_estimates_infinite")
             self.diag_message = "rejected an estimate with an infinite value"
             return self._send(sec, nsec, 0.0)
         if any(x != x for x in used):
             # taken (the supervisor answers "not known" with neutral steering), but reported
-            self.count("rejected estimates (unknown values: neutral)")
+            self.count("rejected_estimates_unknown_values")
         self._last_ns = ns
         out = self.sup.update(est.t, est)
         self.last = out
@@ -268,14 +229,15 @@ class ControllerNode(KiteNode):
         self._send(sec, nsec, out.delta_ref)
         w = self._state_wires.get(out.mode)
         if w is None:
-            self.pub_state.publish(state_message(out, est.t))
+            self.pub_state.publish(codecs.controller_state_message(out, est.t))
         else:
-            self.pub_state.publish(w.encode(*fastmsg.split_stamp(est.t), state_values(out)))
+            values = codecs.controller_state_values(out)
+            self.pub_state.publish(w.encode(*fastmsg.split_stamp(est.t), values))
         self.count("commands")
-        if out.phase == ctl.SAFE:
-            self.diag_level, self.diag_message = 1, "safe: estimate invalid"
-        elif self.diag_level != 2:
-            self.diag_level, self.diag_message = 0, "ok"
+        if out.phase == Phase.SAFE:
+            self.diag_level, self.diag_message = WARN, "safe: estimate invalid"
+        elif self.diag_level != ERROR:
+            self.diag_level, self.diag_message = OK, "ok"
 
     def _send(self, sec: int, nsec: int, delta_ref: float) -> None:
         if not math.isfinite(delta_ref):

@@ -11,14 +11,14 @@ command is bounded and slew-rate limited by the core; a malformed message is ref
 answered with the last command (the drum is never handed a NaN). ``/reeling/state`` carries the
 torque, the speed reference and the unbounded torque (the mode in ``header.frame_id``).
 
-Speed (kite_gu.ros.fastmsg): ``/gu/drums`` is read from its raw bytes when it has the layout
-sim_node publishes; anything else is decoded in full and checked as before. The command and
-the state are serialized templates (one per mode for the state) with the stamp and values
-patched in place, published as bytes.
+Speed (kite_gu.ros.fastmsg, the layouts in kite_gu.ros.codecs): ``/gu/drums`` is read from its
+raw bytes when it has the layout sim_node publishes; anything else is decoded in full and
+checked as before. The command and the state are serialized templates (one per mode for the
+state) with the stamp and values patched in place, published as bytes.
 
 Start-up in lockstep (``use_sim_time``): ``/gu/drums`` is subscribed once
 ``/gu/main_drum_cmd`` is matched to the ground unit (a subscriber that publishes
-``/gu/drums``), at most 10 s after start (``fastmsg.when_connected``): sim_node waits for
+``/gu/drums``), at most 10 s after start (``connect.when_connected``): sim_node waits for
 this subscription, so the first commands cannot be lost to discovery.
 """
 
@@ -31,43 +31,25 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
-from kite_gu.core.control import PHASES
 from kite_gu.core.reeling import Reeling, ReelingOutput
-from kite_gu.ros import fastmsg
+from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
+from kite_gu.ros.vocab import OK, WARN, Phase
 
-_DRUMS = fastmsg.JointReader(itf.DRUM_NAMES, (3, 3, 3))
-
-
-def state_values(out: ReelingOutput) -> tuple[float, float, float]:
-    """``/reeling/state`` positions (``interface.REELING_NAMES``)."""
-    return out.torque, out.speed_ref, out.torque_unlimited
-
-
-def state_message(out: ReelingOutput, t: float) -> JointState:
-    """``/reeling/state`` at ``t`` [s] as a message (the mode in ``header.frame_id``)."""
-    msg = itf.joint_state(t, itf.REELING_NAMES, state_values(out))
-    msg.header.frame_id = out.mode
-    return msg
-
-
-def _state_wire(mode: str) -> fastmsg.Wire:
-    return fastmsg.joint_wire(itf.REELING_NAMES, mode, position=len(itf.REELING_NAMES))
+_DRUMS = codecs.DRUMS_READER
 
 
 class ReelingNode(KiteNode):
     def __init__(self) -> None:
         super().__init__("reeling_node", ("control",))
         self.reel = Reeling(self.params)
-        self.phase = "traction"
+        self.phase = Phase.TRACTION
         self.pub_cmd = self.create_publisher(JointState, itf.MAIN_DRUM_CMD, itf.STREAM_QOS)
         self.pub_state = self.create_publisher(JointState, itf.REELING_STATE, itf.STREAM_QOS)
         # header.frame_id: this process as the command's source (sim_node arbitrates)
-        self._cmd_wire = fastmsg.joint_wire(
-            itf.MAIN_DRUM_NAMES, fastmsg.source_id(self.get_name()), effort=1
-        )
-        self._state_wires = fastmsg.WireCache(_state_wire)
+        self._cmd_wire = codecs.main_drum_cmd_wire(fastmsg.source_id(self.get_name()))
+        self._state_wires = fastmsg.WireCache(codecs.reeling_state_wire)
         self.create_subscription(String, itf.PHASE, self.guarded(self._on_phase), itf.LATCHED_QOS)
         self.reel_in_scale = 1.0
         self._last_ns = -1  # stamp of the last drums answered [ns]
@@ -82,7 +64,7 @@ class ReelingNode(KiteNode):
         # no drums for input_timeout_wall: WARN; the ground unit keeps the last (bounded) torque
         self.watch_input(itf.DRUMS, self.params.control.supervisor.input_timeout_wall)
         # in lockstep, the drums once the command reaches the ground unit
-        self._start_timer = fastmsg.when_connected(
+        self._start_timer = connect.when_connected(
             self, self.pub_cmd, itf.DRUMS, self._subscribe_inputs
         )
 
@@ -98,16 +80,17 @@ class ReelingNode(KiteNode):
             self.reel.torque = last  # keep slewing from the torque the drum has now
 
     def _on_phase(self, msg: String) -> None:
-        if msg.data not in PHASES:
-            self.count("rejected phases")
+        phase = Phase.parse(msg.data)
+        if phase is None:
+            self.count("rejected_phases")
             self.diag_message = f"rejected phase {msg.data!r}"
             return
-        self.phase = msg.data
+        self.phase = phase
 
     def _on_scale(self, msg: Float64) -> None:
         v = msg.data
         if not (0.0 <= v <= 1.0):
-            self.count("rejected reel_in_scale")
+            self.count("rejected_reel_in_scale")
             self.diag_message = f"rejected reel_in_scale {v!r} (expected 0..1)"
             return
         self.reel_in_scale = v
@@ -115,7 +98,7 @@ class ReelingNode(KiteNode):
     def _on_speed(self, msg: Float64) -> None:
         v = msg.data
         if not (0.0 < v < 20.0):
-            self.count("rejected reel_in_speed")
+            self.count("rejected_reel_in_speed")
             self.diag_message = f"rejected reel_in_speed {v!r} (expected 0 < v < 20 m/s)"
             return
         self.reel_in_speed = v
@@ -142,7 +125,7 @@ class ReelingNode(KiteNode):
                 stamp = msg.header.stamp
                 return self._answer(stamp.sec, stamp.nanosec, c.t, c.velocity[0], c.effort[0])
             why = c.error
-        self.count("rejected drums")
+        self.count("rejected_drums")
         self.diag_message = f"rejected /gu/drums: {why}"
         torque = self.reel.torque if self.reel.torque == self.reel.torque else 0.0
         if msg is not None:
@@ -157,21 +140,23 @@ class ReelingNode(KiteNode):
         ns = sec * 1_000_000_000 + nsec
         if ns <= self._last_ns:
             # repeated or going backwards: the reeling's clock (ramps, slew) never runs back
-            self.count("rejected drums (stamp not newer)")
+            self.count("rejected_drums_not_newer")
             self.diag_message = "rejected /gu/drums whose stamp is not newer than the last"
             torque = self.reel.torque if self.reel.torque == self.reel.torque else 0.0
             return self._send(sec, nsec, torque)
         self._last_ns = ns
         if not (math.isfinite(speed) and math.isfinite(force)):
-            self.count("drums with non-finite speed or force")
-        out = self.reel.update(t, self.phase, speed, force, self.reel_in_scale, self.reel_in_speed)
+            self.count("drums_non_finite")
+        phase = self.phase.value
+        out = self.reel.update(t, phase, speed, force, self.reel_in_scale, self.reel_in_speed)
         self.last = out
         self._send(sec, nsec, out.torque)
         w = self._state_wires.get(out.mode)
         if w is None:
-            self.pub_state.publish(state_message(out, t))
+            self.pub_state.publish(codecs.reeling_state_message(out, t))
         else:
-            self.pub_state.publish(w.encode(*fastmsg.split_stamp(t), state_values(out)))
+            values = codecs.reeling_state_values(out)
+            self.pub_state.publish(w.encode(*fastmsg.split_stamp(t), values))
         self.count("commands")
 
     def _send(self, sec: int, nsec: int, torque: float) -> None:
@@ -179,17 +164,17 @@ class ReelingNode(KiteNode):
         self.pub_cmd.publish(self._cmd_wire.encode(sec, nsec, (value,)))
 
     def on_input_lost(self, name: str, age: float) -> None:
-        self.diag_level, self.diag_message = 1, f"no {name} for {age:.2f} s (wall)"
+        self.diag_level, self.diag_message = WARN, f"no {name} for {age:.2f} s (wall)"
 
     def on_input_back(self, name: str) -> None:
-        self.diag_level, self.diag_message = 0, "ok"
+        self.diag_level, self.diag_message = OK, "ok"
 
     def diagnostic_values(self) -> dict:
         o = self.last
         if o is None:
-            return {"phase": self.phase}
+            return {"phase": self.phase.value}
         return {
-            "phase": self.phase,
+            "phase": self.phase.value,
             "mode": o.mode,
             "torque": o.torque,
             "speed_ref": o.speed_ref,

@@ -42,10 +42,11 @@ lockstep : str
     next sample), whatever the machine's load
 lockstep_timeout : float
     wait at most this long [s] (default 2.0) for one answer; then go on (counted in the
-    diagnostics, ``lockstep timeouts``)
+    diagnostics, ``lockstep_timeouts``)
 
 The node runs on the wall clock (no ``use_sim_time``). ``/diagnostics`` (1 Hz) carries the
-published count of each topic (key: the output topic name), ``state`` and ``bag_time`` [s].
+published count of each topic (key ``published_<output topic>``, e.g. ``published_gu_drums``),
+``generated_clock`` (the ``/clock`` messages it made), ``state`` and ``bag_time`` [s].
 
     ros2 run kite_gu replay_node --ros-args -p bag:=bags/run1 -p rate:=2.0
 """
@@ -53,7 +54,6 @@ published count of each topic (key: the output topic name), ``state`` and ``bag_
 from __future__ import annotations
 
 import heapq
-import struct
 import sys
 import threading
 import time
@@ -62,16 +62,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from kite_gu import bag as kbag
-from kite_gu.nodes.recorder_node import declare, read_only_guard
 from kite_gu.ros import interface as itf
-from kite_gu.ros.node_base import KiteNode
+from kite_gu.ros import spin
+from kite_gu.ros.fastmsg import header_stamp_ns
+from kite_gu.ros.node_base import KiteNode, declare, read_only_guard
+from kite_gu.ros.vocab import topic_key
 
 NAME = "replay_node"
 ACK_TIMEOUT = 5.0  # [s] at the end, for reliable subscribers to acknowledge
@@ -390,12 +390,12 @@ class ReplayNode(KiteNode):
             "state": self.state,
             "rate": self.rate,
             "bag_time": self.bag_time * 1e-9,
-            "/clock published": self.clock_count,
+            "generated_clock": self.clock_count,
         }
         if self.lockstep:
-            values["lockstep timeouts"] = self.lockstep_timeouts
+            values["lockstep_timeouts"] = self.lockstep_timeouts
         for o in self.outs.values():
-            values[o.topic] = o.count
+            values[topic_key("published", o.topic)] = o.count
         return values
 
 
@@ -446,14 +446,6 @@ def _in_stamp_order(items, stamped: set[str]):
         yield c, last, r
 
 
-def header_stamp_ns(data: bytes) -> int:
-    """Stamp [ns] of a serialized message that starts with a ``std_msgs/Header`` (CDR: a
-    4-byte encapsulation header, then ``int32 sec``, ``uint32 nanosec``)."""
-    order = "<" if data[1] & 1 else ">"
-    sec, nsec = struct.unpack_from(order + "iI", data, 4)
-    return sec * 1_000_000_000 + nsec
-
-
 def _has_header(msgtype: str) -> bool:
     fields = kbag.message_class(msgtype).get_fields_and_field_types()
     return next(iter(fields), None) == "header"
@@ -463,52 +455,13 @@ def _abs(name: str) -> str:
     return name if name.startswith("/") else "/" + name
 
 
-def _spin(executor, stop: threading.Event, context) -> None:
-    # spin_once in a loop, not spin(): EventsExecutor.shutdown() from another thread does not
-    # stop a spin() in progress (it hangs, busy). When SIGINT/SIGTERM shut the context down,
-    # ``stop`` wakes the replay in the main thread.
-    try:
-        while not stop.is_set() and context.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        stop.set()
-
-
 def main(args: list[str] | None = None) -> int:
-    """Init, create the node, spin it (EventsExecutor) in a thread while the main thread
-    replays; SIGINT/SIGTERM stop the replay and shut down cleanly (exit 0); 2 on a refused
-    parameter or an unreadable bag."""
-    from rclpy.experimental import EventsExecutor
-
-    rclpy.init(args=args)
-    stop = threading.Event()
-    context = rclpy.get_default_context()
-    context.on_shutdown(stop.set)
-    try:
-        node = ReplayNode()
-    except SystemExit as exc:
-        rclpy.try_shutdown()
-        return int(exc.code or 0)
-    executor = EventsExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(
-        target=_spin, args=(executor, stop, context), name="spin", daemon=True
+    """Init, create the node, spin it in a thread while the main thread replays (the loop of
+    every node process, kite_gu.ros.spin); SIGINT/SIGTERM stop the replay and shut down
+    cleanly (exit 0); 2 on a refused parameter or an unreadable bag."""
+    return spin.run(
+        [ReplayNode], args, work=lambda nodes, stop: nodes[0].play(stop), timeout_sec=0.1
     )
-    spinner.start()
-    code = 0
-    try:
-        code = node.play(stop)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        stop.set()
-        spinner.join(timeout=2.0)
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return code
 
 
 if __name__ == "__main__":

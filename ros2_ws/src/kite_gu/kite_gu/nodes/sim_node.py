@@ -19,6 +19,12 @@ Start-up
     first samples are not lost to discovery). After the timeout it starts anyway, with a
     warning.
 
+Commands and stepping
+    The acceptance of the commands (source, freshness, latency) and the lockstep state
+    machine below are :mod:`kite_gu.ros.lockstep` (plain Python, wall times as arguments);
+    this node decodes the commands of both topics in one callback, hands them over, steps the
+    simulator and publishes.
+
 Lockstep (``sim.mode: lockstep``)
     At start it publishes ``/clock = 0`` and the truth at ``t = 0``, then integrates the first
     period at once with the commands the in-process runner starts with (``delta_ref = 0``,
@@ -53,22 +59,19 @@ Speed: building rclpy messages costs more than a physics step, so the outgoing m
 CDR templates with the stamp and the float64 fields patched in place (published as bytes),
 and the commands are read straight from their CDR bytes; anything the fast parser does not
 take goes through the full decoder and ``interface.check_joint_state``, which also words the
-reason for a rejection.
+reason for a rejection (both in kite_gu.ros.codecs).
 """
 
 from __future__ import annotations
 
 import math
-import struct
 import sys
 import time
+from dataclasses import dataclass
 
-from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
@@ -77,14 +80,10 @@ from kite_gu.core.faults import FaultInjector
 from kite_gu.core.params import SystemParams
 from kite_gu.core.sensors import Measurements
 from kite_gu.core.simulator import Commands, Simulator, Truth
+from kite_gu.ros import codecs, lockstep
 from kite_gu.ros import interface as itf
-from kite_gu.ros.fastmsg import SENT_NSEC, SENT_SEC, parse_joint_state, read_frame_id
-from kite_gu.ros.fastmsg import Wire as _Wire
-from kite_gu.ros.fastmsg import joint_template as _joint_template
-from kite_gu.ros.fastmsg import odom_template as _odom_template
-from kite_gu.ros.fastmsg import vector_template as _vector_template
-from kite_gu.ros.latency import LatencyTracker
 from kite_gu.ros.node_base import KiteNode, run_node
+from kite_gu.ros.vocab import ERROR, OK, WARN
 
 SECTIONS = (
     "wing",
@@ -101,15 +100,23 @@ SECTIONS = (
 RUNTIME_PARAMS = ("lockstep_deadline", "realtime_factor", "duration")
 _POLL = 0.05  # [s] wall period of the start-up / deadline checks (at most)
 _NAN = math.nan
-_OK, _WARN, _ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
 
-# ------------------------------------------------------------------------------ wire level
-# Building a message and converting it for publish() costs more than the physics of a step,
-# so the published messages are CDR templates patched in place, and the commands are parsed
-# straight from their CDR bytes (falling back to the full decoder for anything unusual); the
-# helpers live in kite_gu.ros.fastmsg, shared with the other nodes.
-_SENT_SEC, _SENT_NSEC = SENT_SEC, SENT_NSEC
+@dataclass(frozen=True)
+class _CommandTopic:
+    """A command topic: its name, its key in kite_gu.ros.lockstep and the diagnostics, its
+    joint names, and which array holds the value (0 position, 2 effort)."""
+
+    topic: str
+    key: str
+    names: tuple[str, ...]
+    which: int
+
+
+COMMANDS = (
+    _CommandTopic(itf.STEERING_CMD, lockstep.STEERING, itf.STEERING_NAMES, 0),
+    _CommandTopic(itf.MAIN_DRUM_CMD, lockstep.MAIN_DRUM, itf.MAIN_DRUM_NAMES, 2),
+)
 
 
 class SimNode(KiteNode):
@@ -138,51 +145,35 @@ class SimNode(KiteNode):
         self.pub_odom = self.create_publisher(Odometry, itf.SIM_ODOM, q)
         self.pub_sim_wind = self.create_publisher(Vector3Stamped, itf.SIM_WIND, q)
         self.pub_state = self.create_publisher(JointState, itf.SIM_STATE, q)
-        n_state = len(itf.SIM_STATE_NAMES)
-        self.w_clock = _Wire(ClockMsg(clock=Time(sec=_SENT_SEC, nanosec=_SENT_NSEC)))
-        self.w_angles = _Wire(_joint_template(itf.LINE_ANGLE_NAMES, 1), [(0, 2)])
-        self.w_drums = _Wire(_joint_template(itf.DRUM_NAMES, 3), [(0, 3), (3, 3), (6, 3)])
-        self.w_wind = _Wire(_vector_template("gu"), [(0, 3)])
-        self.w_odom = _Wire(_odom_template(), [(0, 3), (3, 3)])
-        self.w_sim_wind = _Wire(_vector_template("gu"), [(0, 3)])
-        self.w_state = _Wire(
-            _joint_template(itf.SIM_STATE_NAMES, 2), [(0, n_state), (n_state, n_state)]
-        )
-        self.nan_rates = [_NAN] * (n_state - 5)
+        # CDR templates patched in place (kite_gu.ros.codecs): building messages costs more
+        # than the physics of a step
+        self.w_clock = codecs.clock_wire()
+        self.w_angles = codecs.line_angles_wire()
+        self.w_drums = codecs.drums_wire()
+        self.w_wind = codecs.vector_wire("gu")
+        self.w_odom = codecs.odom_wire()
+        self.w_sim_wind = codecs.vector_wire("gu")
+        self.w_state = codecs.sim_state_wire()
         self.force = _NAN  # last load-cell sample [N]
 
-        # --- commands: last valid value per topic, and the value for the pending step
-        self.last_delta = 0.0
-        self.last_torque = float(p.control.reeling.torque_min)
-        self.step_delta: float | None = None
-        self.step_torque: float | None = None
-        self.last_cmd_ns = {"steering_cmd": -1, "main_drum_cmd": -1}  # last applied stamps
-        self.owner: dict[str, str | None] = {}  # command topic -> the source followed
-        self.owner_seen: dict[str, float] = {}  # wall time of its last command
-        # control latency: samples of step k published -> first command stamped t_k arrives
-        self.lat_steering = LatencyTracker(self.dt_ns)
-        self.lat_main_drum = LatencyTracker(self.dt_ns)
-        self.create_subscription(
-            JointState, itf.STEERING_CMD, self.guarded(self._on_steering), itf.STREAM_QOS, raw=True
+        # --- commands and stepping: the protocol is kite_gu.ros.lockstep's, without ROS
+        self.lock = lockstep.Lockstep(
+            self.mode,
+            self.dt_ns,
+            0.0,
+            float(p.control.reeling.torque_min),
+            p.sim.command_source_timeout,
+            self.count,
         )
-        self.create_subscription(
-            JointState,
-            itf.MAIN_DRUM_CMD,
-            self.guarded(self._on_main_drum),
-            itf.STREAM_QOS,
-            raw=True,
-        )
-
-        # --- loop state
-        self.k = 0  # index of the last published step (t_k = k dt)
-        self.t_k_ns = 0
-        self.state = "waiting"  # waiting -> running -> ended
-        self.ended = ""
-        self.crashed = False
-        self.deadline = math.inf  # wall [s, monotonic] of the pending step's deadline
+        for spec in COMMANDS:
+            self.create_subscription(
+                JointState,
+                spec.topic,
+                self.guarded(self._command_callback(spec)),
+                itf.STREAM_QOS,
+                raw=True,
+            )
         self.t_wall_start = time.monotonic()
-        self.t_wall_run = math.nan  # wall time stepping began
-        self.t_wall_end = math.nan
         self.startup_warning = ""
         self.command_publishers_warning = ""
         self.step_timer = None
@@ -221,114 +212,29 @@ class SimNode(KiteNode):
         self.diag_message = f"rejected {topic}: {why}"
         self.get_logger().warning(f"rejected {topic}: {why}", throttle_duration_sec=1.0)
 
-    def _command(
-        self, data: bytes, topic: str, names: tuple[str, ...], which: int
-    ) -> tuple[int, float] | None:
-        """Stamp [ns] and value (``position[0]``: which = 0, ``effort[0]``: 2) of a command,
-        or ``None`` after rejecting it."""
-        try:
-            ns, got, arrays = parse_joint_state(data)
-        except (ValueError, struct.error, UnicodeDecodeError):
-            got = None
-        if got == names:
-            a = arrays[which]
-            if (
-                len(a) == 1
-                and all(len(x) < 2 for x in arrays)
-                and all(math.isfinite(v) for x in arrays for v in x)
-            ):
-                if not self._source_ok(topic, read_frame_id(data)):
-                    return None
-                return ns, a[0]
-        # Malformed (or an encoding the fast parser does not read): the full decoder says why.
-        try:
-            msg = deserialize_message(data, JointState)
-        except Exception as exc:  # noqa: BLE001 - whatever the decoder refuses
-            self._reject(topic, f"cannot decode: {exc!r}")
-            return None
-        c = itf.check_joint_state(msg, names, need_position=which == 0, need_effort=which == 2)
-        if not c.ok:
-            self._reject(topic, c.error)
-            return None
-        values = (c.position, c.velocity, c.effort)
-        if not all(math.isfinite(v) for x in values for v in x):
-            self._reject(topic, f"non-finite value in {values}")
-            return None
-        if not self._source_ok(topic, msg.header.frame_id):
-            return None
-        return itf.stamp_ns(msg.header.stamp), values[which][0]
+    def _command_callback(self, spec: _CommandTopic):
+        def on_command(data: bytes) -> None:
+            self._on_command(spec, data)
 
-    def _source_ok(self, topic: str, source: str | None) -> bool:
-        """One command source per topic: the first one heard; another takes over only after
-        the current one was silent for ``sim.command_source_timeout`` (a restarted node).
-        Commands from any other source are ignored, counted and reported."""
-        now = time.monotonic()
-        owner = self.owner.get(topic)
-        if source == owner:
-            self.owner_seen[topic] = now
-            return True
-        silent = now - self.owner_seen.get(topic, -math.inf)
-        if owner is None or silent > self.params.sim.command_source_timeout:
-            if owner is not None:
-                self.get_logger().warning(
-                    f"{topic}: command source {owner!r} silent for {silent:.2f} s; following "
-                    f"{source!r}"
-                )
-                self.count("source_changes")
-            self.owner[topic] = source
-            self.owner_seen[topic] = now
-            return True
-        self.count("ignored_commands")
-        self.count(f"ignored_{topic}")
-        self.diag_message = f"ignored {topic} from {source!r} (following {owner!r})"
-        self.get_logger().warning(
-            f"ignored {topic} from a second source {source!r}; following {owner!r}",
-            throttle_duration_sec=1.0,
-        )
-        return False
+        on_command.__name__ = f"_on_command[{spec.key}]"
+        return on_command
 
-    def _fresh(self, topic: str, ns: int) -> bool:
-        """A command is applied only if its stamp is newer than the last applied one on its
-        topic and not after the last published step; others are dropped and counted."""
-        if ns <= self.last_cmd_ns[topic]:
-            self.count("stale_commands")
-            self.count(f"stale_{topic}")
-            self.diag_message = f"dropped {topic} stamped {ns * 1e-9:.3f} s: not newer"
-            return False
-        if ns > self.t_k_ns:
-            self.count("future_commands")
-            self.diag_message = f"dropped {topic} stamped {ns * 1e-9:.3f} s: after the last step"
-            return False
-        self.last_cmd_ns[topic] = ns
-        return True
-
-    def _on_steering(self, data: bytes) -> None:
-        cmd = self._command(data, "steering_cmd", itf.STEERING_NAMES, 0)
-        if cmd is None or not self._fresh("steering_cmd", cmd[0]):
-            return
-        ns, self.last_delta = cmd
-        self.lat_steering.arrived(ns, time.monotonic())
-        if self.state == "running" and self.mode == "lockstep" and self.step_delta is None:
-            if ns == self.t_k_ns:
-                self.step_delta = self.last_delta
-                if self.step_torque is not None:
-                    self._lockstep_advance()
-                return
-            self.count("late_commands")
-
-    def _on_main_drum(self, data: bytes) -> None:
-        cmd = self._command(data, "main_drum_cmd", itf.MAIN_DRUM_NAMES, 2)
-        if cmd is None or not self._fresh("main_drum_cmd", cmd[0]):
-            return
-        ns, self.last_torque = cmd
-        self.lat_main_drum.arrived(ns, time.monotonic())
-        if self.state == "running" and self.mode == "lockstep" and self.step_torque is None:
-            if ns == self.t_k_ns:
-                self.step_torque = self.last_torque
-                if self.step_delta is not None:
-                    self._lockstep_advance()
-                return
-            self.count("late_commands")
+    def _on_command(self, spec: _CommandTopic, data: bytes) -> None:
+        """A command on either topic: decoded (a malformed one is rejected), accepted or not
+        by the lockstep logic; the second answer of a lockstep step steps at once."""
+        cmd = codecs.decode_command(data, spec.names, spec.which)
+        if isinstance(cmd, str):
+            return self._reject(spec.key, cmd)
+        v = self.lock.command(spec.key, cmd.ns, cmd.value, cmd.source, time.monotonic())
+        if v.log:
+            if v.log_throttled:
+                self.get_logger().warning(v.log, throttle_duration_sec=1.0)
+            else:
+                self.get_logger().warning(v.log)
+        if v.message:
+            self.diag_message = v.message
+        if v.step_complete:
+            self._lockstep_advance()
 
     # ------------------------------------------------------------------------------ loop
     def _ready(self) -> tuple[bool, str]:
@@ -363,7 +269,7 @@ class SimNode(KiteNode):
     def _on_check(self) -> None:
         """Wall timer: start-up, and the lockstep deadline."""
         now = time.monotonic()
-        if self.state == "waiting":
+        if self.lock.state == lockstep.WAITING:
             ok, why = self._ready()
             if not ok:
                 if now - self.t_wall_start < self.params.sim.startup_timeout:
@@ -374,20 +280,14 @@ class SimNode(KiteNode):
                     f" {why}"
                 )
             self._start()
-        elif self.state == "running" and self.mode == "lockstep" and now >= self.deadline:
-            self.count("missed_deadlines")
-            if self.step_delta is None:
-                self.count("missed_steering_cmd")
-            if self.step_torque is None:
-                self.count("missed_main_drum_cmd")
+        elif self.lock.deadline_passed(now):
             self._lockstep_advance()
 
     def _start(self) -> None:
-        self.state = "running"
-        self.t_wall_run = time.monotonic()
+        self.lock.start(time.monotonic())
         self.get_logger().info("starting")
         self._publish(self.sim.truth, None)  # t = 0: /clock and the truth
-        if self.mode == "lockstep":
+        if self.mode == lockstep.LOCKSTEP:
             self._lockstep_advance()  # the first period with the default commands
         else:
             period = self.dt / self.params.sim.realtime_factor
@@ -396,24 +296,17 @@ class SimNode(KiteNode):
             )
 
     def _lockstep_advance(self) -> None:
-        while True:
-            d = self.last_delta if self.step_delta is None else self.step_delta
-            tq = self.last_torque if self.step_torque is None else self.step_torque
-            self.step_delta = self.step_torque = None
-            if not self._step(d, tq):
-                return
-            self.deadline = time.monotonic() + self.params.sim.lockstep_deadline
-            if self.step_delta is None or self.step_torque is None:
-                return  # wait for the answers (else nothing was published to answer: go on)
+        self.lock.advance(self._step, time.monotonic, self.params.sim.lockstep_deadline)
 
     def _realtime_step(self) -> None:
-        if self.state == "running":
-            self._step(self.last_delta, self.last_torque)
+        commands = self.lock.realtime_commands()
+        if commands is not None:
+            self._step(*commands)
 
     def _step(self, delta_ref: float, torque: float) -> bool:
         """Integrate one period and publish step ``k + 1``; whether to go on."""
         if self.faults.faults:
-            t = self.t_k_ns * 1e-9
+            t = self.lock.t_k_ns * 1e-9
             delta_ref, torque = self.faults.commands(t, delta_ref, torque)
             self._report_faults(t + self.dt)
         try:
@@ -423,19 +316,10 @@ class SimNode(KiteNode):
             return False
         if self.faults.faults:
             meas = self.faults.measurements(meas)
-        self.k += 1
-        self.t_k_ns = self.k * self.dt_ns
+        # only samples that are published can be answered (kite_gu.ros.lockstep)
+        self.lock.stepped(meas.line_angles is not None, meas.drums is not None)
         self._publish(truth, meas)
-        if self.mode == "lockstep":
-            # Only samples that were published can be answered: without drums (a dropout, a
-            # slower sensor) the reeling has nothing to answer, without drums and line angles
-            # the estimator neither; those commands stay as they are, without a wait.
-            if meas.drums is None:
-                self.step_torque = self.last_torque
-                if meas.line_angles is None:
-                    self.step_delta = self.last_delta
-        duration = self.params.sim.duration
-        if duration > 0.0 and self.t_k_ns >= int(round(duration * 1e9)) - self.dt_ns // 2:
+        if self.lock.duration_reached(self.params.sim.duration):
             self._end("duration", crashed=False)
             return False
         return True
@@ -454,29 +338,25 @@ class SimNode(KiteNode):
         self.faults_active = now
 
     def _end(self, reason: str, crashed: bool) -> None:
-        self.state = "ended"
-        self.ended = reason
-        self.crashed = crashed
-        self.deadline = math.inf
-        self.t_wall_end = time.monotonic()
+        self.lock.end(reason, crashed, time.monotonic())
         if self.step_timer is not None:
             self.step_timer.cancel()
-        t = self.t_k_ns * 1e-9
+        t, k = self.lock.t_k_ns * 1e-9, self.lock.k
         if crashed:
-            self.diag_level = _ERROR
+            self.diag_level = ERROR
             self.diag_message = f"simulation ended: {reason}"
             self.get_logger().error(
-                f"simulation ended after t = {t:.3f} s (step {self.k}): {reason}; not stepping"
+                f"simulation ended after t = {t:.3f} s (step {k}): {reason}; not stepping"
             )
         else:
             self.diag_message = f"done: sim.duration = {t:g} s reached"
-            self.get_logger().info(f"sim.duration reached at t = {t:.3f} s (step {self.k})")
+            self.get_logger().info(f"sim.duration reached at t = {t:.3f} s (step {k})")
         self._publish_diagnostics()
 
     # --------------------------------------------------------------------------- publish
     def _publish(self, tr: Truth, meas: Measurements | None) -> None:
         """``/clock``, the samples due and the truth of step ``k``."""
-        sec, nsec = divmod(self.t_k_ns, 1_000_000_000)
+        sec, nsec = divmod(self.lock.t_k_ns, 1_000_000_000)
         self.pub_clock.publish(self.w_clock.encode(sec, nsec))
         if meas is not None:  # in the order of interface.SENSOR_ORDER
             if meas.load_cell is not None:
@@ -491,29 +371,12 @@ class SimNode(KiteNode):
             if s is not None:
                 effort = (self.force, _NAN, _NAN)
                 self.pub_drums.publish(self.w_drums.encode(sec, nsec, s.lengths, s.speeds, effort))
-            now = time.monotonic()
-            self.lat_steering.sent(self.t_k_ns, now)
-            self.lat_main_drum.sent(self.t_k_ns, now)
+            self.lock.samples_sent(time.monotonic())
         # truth
         self.pub_odom.publish(self.w_odom.encode(sec, nsec, tr.position, tr.velocity))
         self.pub_sim_wind.publish(self.w_sim_wind.encode(sec, nsec, tr.wind_at_kite))
-        position = (
-            tr.theta,
-            tr.phi,
-            tr.r,
-            tr.line_released,
-            tr.delta,
-            tr.line_force,
-            tr.motor_torque,
-            tr.motor_torque * tr.reel_speed / self.r_drum,
-            tr.apparent_wind,
-            tr.alpha,
-            tr.c_l,
-            tr.c_l / tr.c_d_eq if tr.c_d_eq > 0.0 else _NAN,
-            1.0 if tr.taut else 0.0,
-        )
-        rates = [tr.theta_dot, tr.phi_dot, tr.r_dot, tr.reel_speed, tr.delta_dot]
-        self.pub_state.publish(self.w_state.encode(sec, nsec, position, rates + self.nan_rates))
+        position, rates = codecs.sim_state_values(tr, self.r_drum)
+        self.pub_state.publish(self.w_state.encode(sec, nsec, position, rates))
 
     # ------------------------------------------------------------------------ diagnostics
     def _check_command_publishers(self) -> None:
@@ -532,49 +395,44 @@ class SimNode(KiteNode):
         self._check_command_publishers()
         if self.command_publishers_warning:
             self.get_logger().warning(self.command_publishers_warning, throttle_duration_sec=5.0)
-        if self.state == "ended" and self.crashed:
-            self.diag_level = _ERROR
+        if self.lock.state == lockstep.ENDED and self.lock.crashed:
+            self.diag_level = ERROR
         elif (
             self.startup_warning
             or self.command_publishers_warning
             or self.counters.keys() & {"missed_deadlines", "rejected_commands", "callback_errors"}
         ):
-            self.diag_level = _WARN
+            self.diag_level = WARN
             if self.diag_message == "ok" and self.command_publishers_warning:
                 self.diag_message = self.command_publishers_warning
             if self.diag_message == "ok" and self.startup_warning:
                 self.diag_message = f"started without: {self.startup_warning}"
         else:
-            self.diag_level = _OK
+            self.diag_level = OK
         super()._publish_diagnostics()
 
     def real_time_factor(self) -> float:
         """Sim seconds per wall second since stepping began (NaN before)."""
-        if math.isnan(self.t_wall_run):
-            return _NAN
-        end = self.t_wall_end if self.state == "ended" else time.monotonic()
-        wall = end - self.t_wall_run
-        return self.t_k_ns * 1e-9 / wall if wall > 0.0 else _NAN
+        return self.lock.real_time_factor(time.monotonic())
 
     def diagnostic_values(self) -> dict:
+        lock = self.lock
         values = {
             "mode": self.mode,
-            "state": self.state,
-            "steps": self.k,
-            "sim_time": self.t_k_ns * 1e-9,
+            "state": lock.state,
+            "steps": lock.k,
+            "sim_time": lock.t_k_ns * 1e-9,
             "real_time_factor": self.real_time_factor(),
-            "ended": self.ended,
+            "ended": lock.ended,
             "faults_active": ", ".join(self.faults_active) or "none",
             "faults_configured": len(self.faults.faults),
-            "command_sources": ", ".join(f"{k}={v}" for k, v in self.owner.items()) or "none",
+            "command_sources": lock.command_sources(),
             "command_publishers": self.command_publishers_warning or "one per topic",
         }
         for key in ("missed_deadlines", "rejected_commands"):
             values.setdefault(key, self.counters.get(key, 0))
-        for topic, tracker in (
-            ("steering_cmd", self.lat_steering),
-            ("main_drum_cmd", self.lat_main_drum),
-        ):
+        for topic in lockstep.TOPICS:
+            tracker = lock.gates[topic].latency
             lat = tracker.summary()
             values[f"latency_{topic}_p50_ms"] = lat["p50_ms"]
             values[f"latency_{topic}_p99_ms"] = lat["p99_ms"]

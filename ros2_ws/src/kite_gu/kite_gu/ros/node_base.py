@@ -16,14 +16,12 @@ from __future__ import annotations
 import array
 import dataclasses
 import math
-import os
 import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -33,17 +31,15 @@ from rcl_interfaces.msg import (
 )
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.params import SystemParams, load_params, replace_path, to_mapping
 
 from . import interface as itf
-
-# Levels as ints inside the nodes (0 OK, 1 WARN, 2 ERROR, 3 STALE); DiagnosticStatus.level is
-# a byte on the wire and an int given to it is not converted, so _publish_diagnostics does.
-_OK, _WARN, _ERROR, _STALE = 0, 1, 2, 3
+from . import spin
+from .vocab import ERROR, OK, topic_key
 
 
 def default_config_path() -> str:
@@ -148,7 +144,7 @@ class KiteNode(Node):
         self._watch: dict[str, list] = {}  # input -> [timeout, last wall time, lost]
         self._watch_timer = None
         self.counters: dict[str, int] = {}
-        self.diag_level = _OK
+        self.diag_level = OK  # a DiagnosticStatus level (kite_gu.ros.vocab)
         self.diag_message = "ok"
 
     # ------------------------------------------------------------------------------ params
@@ -228,7 +224,7 @@ class KiteNode(Node):
         w[1] = time.monotonic()
         if w[2]:
             w[2] = False
-            self.count(f"input_back_{name.strip('/').replace('/', '_')}")
+            self.count(topic_key("input_back", name))
             self.get_logger().info(f"{name} is back")
             self.on_input_back(name)
 
@@ -241,7 +237,7 @@ class KiteNode(Node):
         for name, w in self._watch.items():
             if w[1] is not None and not w[2] and now - w[1] > w[0]:
                 w[2] = True
-                self.count(f"input_lost_{name.strip('/').replace('/', '_')}")
+                self.count(topic_key("input_lost", name))
                 self.get_logger().warning(f"no {name} for {now - w[1]:.2f} s (wall)")
                 self.on_input_lost(name, now - w[1])
 
@@ -261,7 +257,7 @@ class KiteNode(Node):
                 if not self.context.ok():
                     return None  # shutting down: publishers are gone, nothing to answer
                 self.count("callback_errors")
-                self.diag_level = _ERROR
+                self.diag_level = ERROR
                 self.diag_message = f"callback error: {exc!r}"
                 self.get_logger().error(f"{fn.__name__}: {exc!r}")
                 try:
@@ -299,43 +295,47 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
-def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
-    """``main()`` of a node: init, create, spin (EventsExecutor), clean shutdown on SIGINT and
-    SIGTERM; exit code 2 when the parameters are refused."""
-    rclpy.init(args=args)
-    try:
-        node = factory()
-    except SystemExit as exc:
-        rclpy.try_shutdown()
-        return int(exc.code or 0)
-    except Exception:
-        if rclpy.ok():
-            raise
-        return 0  # SIGINT/SIGTERM arrived while the node was being built
-    if os.environ.get("KITE_EXECUTOR", "events") == "single":
-        from rclpy.executors import SingleThreadedExecutor as Executor
-    else:
-        from rclpy.experimental import EventsExecutor as Executor
+# ------------------------------------------------------------------- plain node parameters
+def declare(node, name: str, default: Any, description: str) -> Any:
+    """Declare a read-at-start parameter that is not a :class:`SystemParams` leaf (the
+    recorder's and the replay's own) and return its value.
 
-    executor = Executor()
-    executor.add_node(node)
-    code = 0
+    ``default`` fixes the kind: ``list`` (string array, ``[]`` or unset = empty), ``float``
+    (an integer value is accepted), ``bool``, ``int`` or ``str``. A value of the wrong kind
+    raises ``SystemExit(2)`` with a message naming the parameter.
+    """
+    desc = ParameterDescriptor(description=description, read_only=False)
+    if isinstance(default, list):
+        p = node.declare_parameter(name, Parameter.Type.STRING_ARRAY, desc)
+        value = p.value
+        return list(value) if value else list(default)
+    if isinstance(default, float):
+        desc.dynamic_typing = True
+        value = node.declare_parameter(name, default, desc).value
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise SystemExit(node._fatal(f"parameter {name}: need a number, got {value!r}"))
+        return float(value)
     try:
-        # EventsExecutor.spin() (rclpy 7.1.6) waits without a timeout and then never fires
-        # timers nor sees SIGINT/SIGTERM; spin_once with a finite timeout does both.
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=1.0)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        closer = getattr(node, "close", None)
-        if closer is not None:
-            try:
-                closer()
-            except Exception as exc:  # noqa: BLE001
-                print(f"{node.get_name()}: error while closing: {exc!r}", file=sys.stderr)
-                code = 1
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+        return node.declare_parameter(name, default, desc).value
+    except Exception as exc:  # noqa: BLE001 - rclpy raises InvalidParameterTypeException
+        raise SystemExit(node._fatal(f"parameter {name}: {exc}")) from None
+
+
+def read_only_guard(names: set[str]):
+    """An on-set-parameters callback refusing changes of ``names`` at run time."""
+
+    def guard(changes) -> SetParametersResult:
+        for p in changes:
+            if p.name in names:
+                return SetParametersResult(
+                    successful=False, reason=f"{p.name} is read at start only"
+                )
+        return SetParametersResult(successful=True)
+
+    return guard
+
+
+def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
+    """``main()`` of a node: init, create, spin, clean shutdown on SIGINT and SIGTERM; exit
+    code 2 when the parameters are refused (the loop of every process: :mod:`.spin`)."""
+    return spin.run([factory], args)
