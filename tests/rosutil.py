@@ -1,69 +1,182 @@
-"""Helpers for tests that start real node processes: isolated domain, executables, waiting."""
+"""The one harness for tests that start node processes: isolation, the processes, waiting.
+
+- :func:`new_domain`: a ``ROS_DOMAIN_ID`` no other test of this pytest process had (a node of
+  an earlier test that is still shutting down never meets a later one);
+- :func:`isolated_env` / :func:`isolation`: the environment of a run, the one definition of
+  :func:`kite_gu.graph.processes.isolated_env` (discovery on this machine, the domain), as a
+  dict for child processes or applied to this process for its own participants (the
+  ``ros_env`` fixtures of ``tests/conftest.py`` use it);
+- :class:`NodeProcess`: a node executable as a child process on the launcher's
+  :class:`~kite_gu.graph.processes.Graph` (log file, stopped by its PID only);
+- :func:`spin_until`: spin a test node until a condition holds.
+
+Waiting on discovery: a test that needs a node's first messages waits until its own node
+sees the node's publishers (:func:`wait_discovered`) and the node under test waits for its
+subscribers (the sim's start-up check, the replay's ``wait_for_subscribers``): both sides,
+never a sleep.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import itertools
 import os
 import signal
 import subprocess
-import time
-from collections.abc import Callable
+import tempfile
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import rclpy
 from rclpy.node import Node
 
+from kite_gu.graph import processes as gp
 
-def exe(name: str) -> str:
-    """Installed console script of the kite_gu package (what ``ros2 run kite_gu name`` runs)."""
-    from ament_index_python.packages import get_package_prefix
+DOMAINS = 100
+"""ids 1..100 (Fast DDS on this machine: ports for up to 232, ROS recommends <= 101)"""
 
-    path = Path(get_package_prefix("kite_gu")) / "lib" / "kite_gu" / name
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: not installed; run scripts/setup.sh")
-    return str(path)
+_next = itertools.count()
+_BASE = os.getpid()
+
+
+def new_domain() -> int:
+    """A domain id not handed out before in this pytest process (parallel pytest processes
+    start at different offsets); after :data:`DOMAINS` ids it raises, rather than reuse one."""
+    k = next(_next)
+    if k >= DOMAINS:
+        raise RuntimeError(f"more than {DOMAINS} domains in one pytest process")
+    return 1 + (_BASE * 37 + k) % DOMAINS
 
 
 def isolated_env(domain: int) -> dict[str, str]:
-    env = dict(os.environ)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env["ROS_DOMAIN_ID"] = str(domain)
-    env["PYTHONUNBUFFERED"] = "1"
-    return env
+    """The environment of a child process of a run on ``domain``."""
+    return gp.isolated_env(domain)
 
 
-def start(name: str, args: list[str], env: dict[str, str]) -> subprocess.Popen:
-    return subprocess.Popen(
-        [exe(name), "--ros-args", *args],
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+@contextlib.contextmanager
+def isolation(domain: int | None = None) -> Iterator[dict[str, str]]:
+    """This process in a fresh (or the given) domain for the block; the environment of its
+    children as the value; the old variables restored afterwards."""
+    env = isolated_env(new_domain() if domain is None else domain)
+    old = {k: os.environ.get(k) for k in gp.ISOLATION}
+    gp.join(env)
+    try:
+        yield env
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
-def stop(proc: subprocess.Popen, sig: int = signal.SIGINT, timeout: float = 10.0) -> str:
-    """Stop a process we started (by its PID) and return its output."""
-    if proc.poll() is None:
-        proc.send_signal(sig)
-        try:
-            proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    out = proc.stdout.read() if proc.stdout else ""
-    return out
+def exe(name: str) -> str:
+    """Installed console script of the kite_gu package (what ``ros2 run kite_gu name`` runs)."""
+    return gp.node_command(name)[-1]
+
+
+class NodeProcess:
+    """A node executable (``ros_args`` after ``--ros-args``) as a child process.
+
+    Output goes to ``log`` (default: a file in a new temporary directory); the process is
+    stopped by its PID only, and on leaving a ``with`` block at the latest.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        ros_args: list[str],
+        env: dict[str, str],
+        log: Path | None = None,
+        args: list[str] | None = None,
+    ):
+        self.name = name
+        if log is None:
+            log = Path(tempfile.mkdtemp(prefix=f"{name}_")) / f"{name}.log"
+        self.log = Path(log)
+        self.graph = gp.Graph(self.log.parent, env=env)
+        argv = [*gp.node_command(name), *(args or []), "--ros-args", *ros_args]
+        self.proc = self.graph.start(name, argv, log=self.log.stem).popen
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def poll(self) -> int | None:
+        return self.proc.poll()
+
+    @property
+    def returncode(self) -> int | None:
+        return self.proc.returncode
+
+    def wait(self, timeout: float) -> int:
+        return self.proc.wait(timeout=timeout)
+
+    def stop(self, sig: int = signal.SIGINT, timeout: float = 20.0, strict: bool = False) -> int:
+        """``sig`` (default SIGINT, as Ctrl-C) and the exit code; SIGKILL after ``timeout``
+        (with ``strict``, then :class:`AssertionError`: the node ignored the signal)."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+                if strict:
+                    raise AssertionError(
+                        f"{self.name} ignored signal {sig} for {timeout} s"
+                    ) from None
+        return self.proc.returncode
+
+    def kill(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+    def output(self) -> str:
+        return self.log.read_text(errors="replace") if self.log.exists() else ""
+
+    def __enter__(self) -> NodeProcess:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.kill()
+
+
+def wait_discovered(
+    node: Node,
+    publishers: dict[str, int] | None = None,
+    subscribers: dict[str, int] | None = None,
+    timeout: float = 30.0,
+) -> None:
+    """Spin ``node`` until it sees at least the given numbers of publishers and subscribers
+    per topic (its participant has matched them); :class:`AssertionError` naming what is
+    missing after ``timeout``."""
+
+    def missing() -> dict[str, str]:
+        out = {}
+        for t, n in (publishers or {}).items():
+            if node.count_publishers(t) < n:
+                out[t] = f"publishers {node.count_publishers(t)}/{n}"
+        for t, n in (subscribers or {}).items():
+            if node.count_subscribers(t) < n:
+                out[t] = f"subscribers {node.count_subscribers(t)}/{n}"
+        return out
+
+    if not spin_until(node, lambda: not missing(), timeout):
+        raise AssertionError(f"not discovered within {timeout} s: {missing()}")
 
 
 def spin_until(node: Node, cond: Callable[[], bool], timeout: float) -> bool:
     """Spin ``node`` until ``cond()`` holds or ``timeout`` [s] of wall time passes."""
+    import time
+
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=0.05)
         if cond():
             return True
     return cond()
-
-
-def domain_for(test_name: str) -> int:
-    """A domain id per test and process, so parallel runs do not meet."""
-    return 1 + (hash((os.getpid(), test_name)) % 100)

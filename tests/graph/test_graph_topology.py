@@ -6,9 +6,9 @@ from __future__ import annotations
 import time
 
 import pytest
+from rosutil import isolation
 
 from kite_gu.graph import topology
-from kite_gu.graph.full_cycle import isolated_env
 from kite_gu.graph.observe import Observer
 from kite_gu.graph.processes import Graph
 
@@ -26,9 +26,8 @@ def _endpoints(obs: Observer, name: str) -> tuple[set[str], set[str]]:
 
 
 def test_the_tables_are_what_the_nodes_create(tmp_path):
-    env = isolated_env()
     nodes = ("recorder_node", "estimator_node", "controller_node", "reeling_node", "sim_node")
-    with Graph(tmp_path / "logs", env=env) as g, Observer("topology_test") as obs:
+    with isolation() as env, Graph(tmp_path / "logs", env=env) as g, Observer("topo") as obs:
         g.start_node("recorder_node", ["-p", f"output:={tmp_path / 'bag'}"])
         for n in nodes[1:4]:
             g.start_node(n, ["-p", "use_sim_time:=true"])

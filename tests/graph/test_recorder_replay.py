@@ -29,6 +29,7 @@ from geometry_msgs.msg import Vector3Stamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from rosutil import NodeProcess, isolated_env, new_domain
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -38,7 +39,7 @@ from kite_gu.ros.vocab import topic_key
 
 pytestmark = pytest.mark.integration
 
-DOMAIN = 1 + os.getpid() % 100
+DOMAIN = new_domain()
 N = 200  # steps published per topic
 DT = 0.01  # [s] sim time between steps
 DT_NS = 10_000_000
@@ -52,16 +53,6 @@ JOINTS, WIND, PHASE = "/t_a/joints", "/t_a/wind", "/t_a/phase"
 
 
 # ------------------------------------------------------------------------------------ harness
-def exe(name: str) -> str:
-    """The installed console script (what ``ros2 run kite_gu NAME`` runs)."""
-    from ament_index_python.packages import get_package_prefix
-
-    path = Path(get_package_prefix("kite_gu")) / "lib" / "kite_gu" / name
-    if not path.exists():
-        pytest.fail(f"{path} is not installed: run scripts/setup.sh")
-    return str(path)
-
-
 def wait_for(cond, timeout: float, what: str) -> None:
     end = time.monotonic() + timeout
     while not cond():
@@ -75,17 +66,12 @@ class Ros:
 
     def __init__(self, tmp: Path):
         self.tmp = tmp
-        self.env = dict(
-            os.environ,
-            ROS_DOMAIN_ID=str(DOMAIN),
-            ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-            PYTHONUNBUFFERED="1",
-        )
+        self.env = isolated_env(DOMAIN)
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=DOMAIN)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.nodes = []
-        self.procs: list[tuple[subprocess.Popen, Path]] = []
+        self.procs: list[NodeProcess] = []
         self.lock = threading.Lock()
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
@@ -110,35 +96,22 @@ class Ros:
         self.nodes.remove(n)
         n.destroy_node()
 
-    def start(self, name: str, *params: str, tag: str) -> subprocess.Popen:
-        log = self.tmp / f"{tag}.log"
-        args = [exe(name), "--ros-args", "-r", f"__node:={tag}"]
-        for p in params:
-            args += ["-p", p]
-        with open(log, "w") as f:
-            proc = subprocess.Popen(args, env=self.env, stdout=f, stderr=subprocess.STDOUT)
-        self.procs.append((proc, log))
+    def start(self, name: str, *params: str, tag: str) -> NodeProcess:
+        args = ["-r", f"__node:={tag}"] + [a for p in params for a in ("-p", p)]
+        proc = NodeProcess(name, args, self.env, self.tmp / f"{tag}.log")
+        self.procs.append(proc)
         return proc
 
-    def output(self, proc: subprocess.Popen) -> str:
-        return next(log for p, log in self.procs if p is proc).read_text()
+    def output(self, proc: NodeProcess) -> str:
+        return proc.output()
 
-    def finish(self, proc: subprocess.Popen, sig=signal.SIGINT, timeout: float = 15.0) -> int:
+    def finish(self, proc: NodeProcess, sig=signal.SIGINT, timeout: float = 15.0) -> int:
         """Signal a process started here (by PID) and return its exit code."""
-        if proc.poll() is None:
-            proc.send_signal(sig)
-        try:
-            return proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-            pytest.fail(f"{proc.args[0]} did not exit {timeout:g} s after signal {sig}")
+        return proc.stop(sig, timeout=timeout, strict=True)
 
     def close(self) -> None:
-        for proc, _ in self.procs:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
+        for proc in self.procs:
+            proc.kill()
         for n in list(self.nodes):
             self.drop(n)
         self.executor.shutdown()

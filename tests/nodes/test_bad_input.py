@@ -8,8 +8,8 @@ see each other; this process hosts one driver node per domain (its own rclpy con
 a thread). The driver publishes scripted inputs and waits on conditions with timeouts, never
 on fixed sleeps.
 
-What ``tests/nodes/test_nodes.py`` and ``tests/nodes/test_sim_node.py`` already cover is not repeated:
-swapped line-angle names, a drum message with a short position array and a NaN azimuth
+What ``tests/nodes/test_nodes.py`` and ``tests/nodes/test_sim_node.py`` already cover is not
+repeated: swapped line-angle names, a drum message with a short position array and a NaN azimuth
 (estimator); a short estimate answered in the ``safe`` phase (controller); a drum message with
 the wrong joint names (reeling); wrong steering name, NaN steering, too long / infinite /
 missing main-drum effort (sim_node); a bad ``-p`` value at start for every node.
@@ -49,7 +49,7 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.serialization import serialize_message
-from rosutil import exe, isolated_env
+from rosutil import NodeProcess, isolated_env, new_domain
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -67,7 +67,7 @@ DT_NS = 10_000_000
 NODES = ("estimator_node", "controller_node", "reeling_node", "sim_node")
 _BASE = os.getpid() * 5
 #: one domain per node under test, and one for the processes refused at start
-DOMAINS = {n: 1 + (_BASE + i) % 100 for i, n in enumerate((*NODES, "bad_config"))}
+DOMAINS = {n: new_domain() for n in (*NODES, "bad_config")}
 SOURCE = "test_bad_input:1"  # header.frame_id of every command this module sends to sim_node
 TORQUE = 20.0  # the drum torque this module commands (= control.reeling.torque_min)
 WAIT = 20.0  # [s] timeout of a wait for an answer (a loaded machine)
@@ -262,47 +262,6 @@ class Side:
         res = self._call(self._get, GetParameters.Request(names=[name]))
         assert len(res.values) == 1
         return res.values[0]
-
-
-class NodeProcess:
-    """A node under test as a child process (output to a file, stopped by its pid only)."""
-
-    def __init__(self, name: str, args: list[str], domain: int, log: Path):
-        self.name = name
-        self.log = log
-        self._out = open(log, "w")  # noqa: SIM115 - closed in stop()
-        self.proc = subprocess.Popen(
-            [exe(name), "--ros-args", *args],
-            env=isolated_env(domain),
-            stdout=self._out,
-            stderr=subprocess.STDOUT,
-            text=True,
-        )
-
-    def alive(self) -> bool:
-        return self.proc.poll() is None
-
-    def wait(self, timeout: float) -> int:
-        try:
-            return self.proc.wait(timeout=timeout)
-        finally:
-            self._out.flush()
-
-    def stop(self, sig: int = signal.SIGINT, timeout: float = 20.0) -> int:
-        if self.proc.poll() is None:
-            self.proc.send_signal(sig)
-            try:
-                self.proc.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        self._out.close()
-        return self.proc.returncode
-
-    def output(self) -> str:
-        if not self._out.closed:
-            self._out.flush()
-        return self.log.read_text(errors="replace")
 
 
 # ------------------------------------------------------------------------ the four drivers
@@ -710,9 +669,8 @@ def graph(tmp_path_factory):
             path = tmp / f"bad_{name}.yaml"
             if text is not None:
                 path.write_text(text)
-            proc = NodeProcess(
-                name, ["-p", f"config:={path}"], DOMAINS["bad_config"], tmp / f"bad_{name}.log"
-            )
+            env = isolated_env(DOMAINS["bad_config"])
+            proc = NodeProcess(name, ["-p", f"config:={path}"], env, tmp / f"bad_{name}.log")
             g.bad[name] = (proc, path)
         ctl_params = replace_path(g.params, "control.supervisor.input_timeout_wall", 3600.0)
         g.sides["estimator_node"] = EstimatorSide(DOMAINS["estimator_node"])
@@ -720,7 +678,8 @@ def graph(tmp_path_factory):
         g.sides["reeling_node"] = ReelingSide(DOMAINS["reeling_node"], g.params)
         g.sides["sim_node"] = SimSide(DOMAINS["sim_node"])
         for name in NODES:
-            g.procs[name] = NodeProcess(name, args[name], DOMAINS[name], tmp / f"{name}.log")
+            env = isolated_env(DOMAINS[name])
+            g.procs[name] = NodeProcess(name, args[name], env, tmp / f"{name}.log")
         yield g
     finally:
         for proc, _ in g.bad.values():

@@ -19,7 +19,7 @@ import pytest
 import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.serialization import deserialize_message, serialize_message
-from rosutil import domain_for
+from rosutil import isolation
 from sensor_msgs.msg import JointState
 
 from kite_gu.core.estimator import Estimate
@@ -302,18 +302,10 @@ class Recorder:
 @pytest.fixture(scope="module")
 def ros():
     """rclpy with the default context on a domain of its own (the nodes are not spun)."""
-    keys = ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")
-    old = {k: os.environ.get(k) for k in keys}
-    os.environ["ROS_DOMAIN_ID"] = str(domain_for("test_fastmsg"))
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    rclpy.init()
-    yield
-    rclpy.shutdown()
-    for k, v in old.items():
-        if v is None:
-            os.environ.pop(k, None)
-        else:
-            os.environ[k] = v
+    with isolation():
+        rclpy.init()
+        yield
+        rclpy.shutdown()
 
 
 def _make(node_class, *pubs):

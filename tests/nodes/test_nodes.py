@@ -4,7 +4,6 @@ scripted inputs (good and bad)."""
 from __future__ import annotations
 
 import math
-import os
 import signal
 
 import pytest
@@ -12,7 +11,7 @@ import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rosutil import domain_for, isolated_env, spin_until, start, stop
+from rosutil import NodeProcess, isolation, spin_until
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -24,21 +23,13 @@ pytestmark = pytest.mark.integration
 
 
 @pytest.fixture()
-def ros(request):
-    domain = domain_for(request.node.name)
-    env = isolated_env(domain)
-    old = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
-    os.environ.update({k: env[k] for k in old})
-    rclpy.init()
-    node = Node("test_driver", parameter_overrides=[Parameter("use_sim_time", value=False)])
-    yield node, env
-    node.destroy_node()
-    rclpy.shutdown()
-    for k, v in old.items():
-        if v is None:
-            os.environ.pop(k, None)
-        else:
-            os.environ[k] = v
+def ros():
+    with isolation() as env:
+        rclpy.init()
+        node = Node("test_driver", parameter_overrides=[Parameter("use_sim_time", value=False)])
+        yield node, env
+        node.destroy_node()
+        rclpy.shutdown()
 
 
 def _sensors(node: Node):
@@ -72,7 +63,7 @@ def test_estimator_node_answers_each_stamp_and_refuses_malformed_input(ros):
     got = []
     node.create_subscription(JointState, itf.ESTIMATE, got.append, itf.STREAM_QOS)
     pubs = _sensors(node)
-    proc = start("estimator_node", [], env)
+    proc = NodeProcess("estimator_node", [], env)
     try:
         assert spin_until(node, lambda: pubs["drums"].get_subscription_count() > 0, 15.0)
         # Both ends must have matched before the real data: probe with stamp 0 until answered.
@@ -105,7 +96,8 @@ def test_estimator_node_answers_each_stamp_and_refuses_malformed_input(ros):
         assert math.isfinite(flagged["elevation"])  # the last good value is held
         assert proc.poll() is None
     finally:
-        out = stop(proc)
+        proc.stop()
+        out = proc.output()
     assert proc.returncode == 0, out
 
 
@@ -155,7 +147,7 @@ def test_controller_node_answers_each_estimate_and_goes_safe(ros):
     node.create_subscription(JointState, itf.CONTROLLER_STATE, states.append, itf.STREAM_QOS)
     node.create_subscription(String, itf.PHASE, lambda m: phases.append(m.data), itf.LATCHED_QOS)
     pub = node.create_publisher(JointState, itf.ESTIMATE, itf.STREAM_QOS)
-    proc = start("controller_node", ["-p", "control.supervisor.estimate_timeout:=0.2"], env)
+    proc = NodeProcess("controller_node", ["-p", "control.supervisor.estimate_timeout:=0.2"], env)
     try:
         assert spin_until(node, lambda: pub.get_subscription_count() > 0, 20.0)
         assert spin_until(node, lambda: phases == ["traction"], 10.0), phases
@@ -193,7 +185,8 @@ def test_controller_node_answers_each_estimate_and_goes_safe(ros):
         assert spin_until(node, lambda: phases[-1] == "traction", 10.0), phases
         assert proc.poll() is None
     finally:
-        out = stop(proc, signal.SIGTERM)
+        proc.stop(signal.SIGTERM)
+        out = proc.output()
     assert proc.returncode == 0, out
 
 
@@ -203,7 +196,7 @@ def test_reeling_node_torque_follows_eqn_t_mot_opt_and_the_phase(ros):
     node.create_subscription(JointState, itf.MAIN_DRUM_CMD, cmds.append, itf.STREAM_QOS)
     drums = node.create_publisher(JointState, itf.DRUMS, itf.STREAM_QOS)
     phase = node.create_publisher(String, itf.PHASE, itf.LATCHED_QOS)
-    proc = start("reeling_node", [], env)
+    proc = NodeProcess("reeling_node", [], env)
     p = SystemParams()
     try:
         assert spin_until(node, lambda: drums.get_subscription_count() > 0, 20.0)
@@ -237,7 +230,8 @@ def test_reeling_node_torque_follows_eqn_t_mot_opt_and_the_phase(ros):
         assert cmds[-1].effort[0] == cmds[-2].effort[0]
         assert proc.poll() is None
     finally:
-        out = stop(proc)
+        proc.stop()
+        out = proc.output()
     assert proc.returncode == 0, out
 
 
@@ -251,7 +245,8 @@ def test_reeling_node_torque_follows_eqn_t_mot_opt_and_the_phase(ros):
 )
 def test_bad_parameters_are_refused_at_start(ros, name, arg, field):
     _, env = ros
-    proc = start(name, ["-p", arg], env)
-    out, _ = proc.communicate(timeout=30)
+    proc = NodeProcess(name, ["-p", arg], env)
+    proc.wait(timeout=30)
+    out = proc.output()
     assert proc.returncode == 2, out
     assert field in out

@@ -12,11 +12,9 @@ from __future__ import annotations
 import math
 import os
 import signal
-import subprocess
 import threading
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import pytest
 import rclpy
@@ -25,44 +23,13 @@ from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.context import Context
 from rosgraph_msgs.msg import Clock
+from rosutil import NodeProcess, isolated_env, new_domain
 from sensor_msgs.msg import JointState
 
 from kite_gu.ros import interface as itf
 
 DT_NS = 10_000_000  # control.rate = 100 Hz in config/system.yaml
 STEERING, TORQUE = 0.0, 20.0
-#: this module's domains: base .. base + 9 (1..100), one per run, never reused within the module:
-#: a reused domain can still hold the module-scoped run's commander, whose subscriptions then
-#: satisfy a new sim's start-up check before the new test's own have matched
-_DOMAINS = 10
-_DOMAIN_BASE = 1 + (os.getpid() % 10) * _DOMAINS
-_next_domain = [0]
-
-
-def sim_node_exe() -> str:
-    from ament_index_python.packages import get_package_prefix
-
-    exe = Path(get_package_prefix("kite_gu")) / "lib" / "kite_gu" / "sim_node"
-    if not exe.exists():
-        pytest.skip(f"{exe} is not installed (run scripts/setup.sh)")
-    return str(exe)
-
-
-def new_domain() -> int:
-    if _next_domain[0] >= _DOMAINS:
-        raise RuntimeError(f"test_sim_node needs more than {_DOMAINS} domains: raise _DOMAINS")
-    d = _DOMAIN_BASE + _next_domain[0]
-    _next_domain[0] += 1
-    return d
-
-
-def ros_env(domain: int) -> dict[str, str]:
-    env = dict(os.environ)
-    env["ROS_DOMAIN_ID"] = str(domain)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env.pop("ROS_LOCALHOST_ONLY", None)
-    env["PYTHONUNBUFFERED"] = "1"
-    return env
 
 
 def wait_for(cond: Callable[[], bool], timeout: float, what: str) -> None:
@@ -73,37 +40,9 @@ def wait_for(cond: Callable[[], bool], timeout: float, what: str) -> None:
         time.sleep(0.005)
 
 
-class SimProcess:
-    """``sim_node`` in a child process (killed by pid only, if it is still up at the end)."""
-
-    def __init__(self, domain: int, *params: str):
-        args = [sim_node_exe(), "--ros-args"]
-        for p in params:
-            args += ["-p", p]
-        self.proc = subprocess.Popen(
-            args,
-            env=ros_env(domain),
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-        )
-        self.output = ""
-
-    def stop(self, sig: int = signal.SIGINT, timeout: float = 5.0) -> int:
-        if self.proc.poll() is None:
-            self.proc.send_signal(sig)
-        try:
-            self.output, _ = self.proc.communicate(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.output, _ = self.proc.communicate()
-            raise AssertionError(f"sim_node ignored signal {sig} for {timeout} s") from None
-        return self.proc.returncode
-
-    def kill(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.kill()
-            self.proc.communicate()
+def sim_process(domain: int, *params: str) -> NodeProcess:
+    """``sim_node`` with ``-p`` ``params`` on ``domain`` (the harness's process, by pid only)."""
+    return NodeProcess("sim_node", [a for p in params for a in ("-p", p)], isolated_env(domain))
 
 
 class Commander:
@@ -236,7 +175,7 @@ def run_lockstep(commander_kw: dict, *params: str):
     """Start commander and sim_node; return both (the caller stops them)."""
     domain = new_domain()
     cmd = Commander(domain, **commander_kw)
-    sim = SimProcess(domain, *params)
+    sim = sim_process(domain, *params)
     return cmd, sim
 
 
@@ -299,7 +238,7 @@ def test_no_missed_deadlines_and_rejected_commands_counted(answered_run):
     # The malformed values were never applied: torque and steering stayed as commanded.
     torque = [m.position[itf.SIM_STATE_NAMES.index("motor_torque")] for m in cmd.state[1:]]
     assert all(abs(t - TORQUE) < 1e-9 for t in torque[1:]), torque[:5]
-    assert sim.stop(signal.SIGTERM) == 0, sim.output
+    assert sim.stop(signal.SIGTERM, timeout=5.0, strict=True) == 0, sim.output()
 
 
 @pytest.mark.integration
@@ -327,7 +266,7 @@ def test_missed_deadlines_and_determinism(answered_run):
         assert stamps == [k * DT_NS for k in range(n + 3)]
         for a, b in zip(ref.state[: n + 1], cmd.state[: n + 1], strict=True):
             assert list(a.position) == list(b.position)
-        assert sim.stop(signal.SIGINT) == 0, sim.output
+        assert sim.stop(signal.SIGINT, timeout=5.0, strict=True) == 0, sim.output()
     finally:
         cmd.close()
         sim.kill()
@@ -354,7 +293,7 @@ def test_a_second_command_publisher_is_detected_reported_and_ignored():
         assert d["missed_deadlines"] == "0"
         i = itf.SIM_STATE_NAMES.index("steering")
         assert max(abs(m.position[i]) for m in cmd.state) < 1e-9  # steering stayed at 0
-        assert sim.stop(signal.SIGTERM) == 0, sim.output
+        assert sim.stop(signal.SIGTERM, timeout=5.0, strict=True) == 0, sim.output()
     finally:
         cmd.close()
         sim.kill()
@@ -366,7 +305,7 @@ def test_simulation_end_reported_as_error_node_stays_up():
     steps, the node stays up."""
     domain = new_domain()
     cmd = Commander(domain)
-    sim = SimProcess(domain, "sim.max_elevation:=0.55")
+    sim = sim_process(domain, "sim.max_elevation:=0.55")
     try:
         wait_for(lambda: cmd.last_diag().get("_level") == "2", 25.0, "ERROR on /diagnostics")
         d = cmd.last_diag()
@@ -374,8 +313,8 @@ def test_simulation_end_reported_as_error_node_stays_up():
         steps = len(cmd.clock)
         assert 50 < steps < 200 and d["steps"] == str(steps - 1)
         assert sim.proc.poll() is None
-        assert sim.stop(signal.SIGTERM) == 0, sim.output
-        assert "max_elevation" in sim.output  # the error was logged
+        assert sim.stop(signal.SIGTERM, timeout=5.0, strict=True) == 0, sim.output()
+        assert "max_elevation" in sim.output()  # the error was logged
         assert len(cmd.clock) == steps
     finally:
         cmd.close()
@@ -385,13 +324,13 @@ def test_simulation_end_reported_as_error_node_stays_up():
 @pytest.mark.integration
 def test_bad_parameter_exits_2():
     domain = new_domain()
-    sim = SimProcess(domain, "sim.step:=-1.0")
+    sim = sim_process(domain, "sim.step:=-1.0")
     try:
-        sim.output, _ = sim.proc.communicate(timeout=15.0)
+        sim.wait(timeout=15.0)
     finally:
         sim.kill()
     assert sim.proc.returncode == 2
-    assert "sim.step" in sim.output
+    assert "sim.step" in sim.output()
 
 
 @pytest.mark.integration
@@ -402,7 +341,7 @@ def test_realtime_mode_steps_without_commands():
     # startup_subscribers 1: the real-time sim never waits once started, so it starts only
     # when every topic it publishes has matched the commander's subscription (no race with
     # discovery: a subscription discovered late would lose the first samples)
-    sim = SimProcess(
+    sim = sim_process(
         domain,
         "sim.mode:=realtime",
         "sim.realtime_factor:=5.0",
@@ -431,7 +370,7 @@ def test_realtime_mode_steps_without_commands():
         # it stepped without a single command answered; how fast is the machine's business
         # (no wall-time threshold in a test), only that it reports a rate
         assert float(d["real_time_factor"]) > 0.0
-        assert sim.stop(signal.SIGTERM) == 0, sim.output
+        assert sim.stop(signal.SIGTERM, timeout=5.0, strict=True) == 0, sim.output()
     finally:
         cmd.close()
         sim.kill()

@@ -69,6 +69,7 @@ def isolated_env(domain: int | None = None, env: Mapping[str, str] | None = None
     Python output. ``env`` defaults to this process's environment, which is not changed."""
     out = dict(os.environ if env is None else env)
     out["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    out.pop("ROS_LOCALHOST_ONLY", None)  # the deprecated switch, which would override the range
     if domain is not None:
         out["ROS_DOMAIN_ID"] = str(int(domain))
     elif not out.get("ROS_DOMAIN_ID"):
@@ -146,11 +147,11 @@ class Graph:
         where the launcher's own lines go (default: stderr with a ``[graph]`` prefix)
     new_session : bool, optional
         each process in a session of its own, else (default) in a process group of its own
-        within the launcher's session, as a shell script's background jobs were. Either way a Ctrl-C on the terminal reaches only the
-        launcher. On Linux a session is also a scheduling group (autogroup: a loaded machine's
-        CPU is shared between sessions first), so in their own sessions the run's processes
-        together get more of it, each as much as any other session; False keeps them in the
-        launcher's group, sharing its part as a shell script's background jobs did.
+        within the launcher's session, as a shell script's background jobs were. Either way a
+        Ctrl-C on the terminal reaches only the launcher. On Linux a session is also a
+        scheduling group (autogroup: a loaded machine's CPU is shared between sessions first),
+        so in their own sessions the run's processes together get more of it, each as much as
+        any other session; the default keeps them in the launcher's group, sharing its part.
     """
 
     def __init__(

@@ -13,7 +13,7 @@ import sys
 import time
 
 import pytest
-from rosutil import domain_for, isolated_env
+from rosutil import isolated_env, new_domain
 
 pytestmark = pytest.mark.integration
 
@@ -41,7 +41,7 @@ def run_py(body: str, name: str, sigterm_after: str | None = None, timeout: floa
     (exit code, output)."""
     proc = subprocess.Popen(
         [sys.executable, "-c", PROLOGUE + body],
-        env=isolated_env(domain_for(name)),
+        env=isolated_env(new_domain()),
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
@@ -126,7 +126,7 @@ def test_container_spins_its_nodes_and_stops_on_sigterm():
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
 
-    domain = domain_for("spin_container")
+    domain = new_domain()
     proc = subprocess.Popen(
         [sys.executable, "-m", "kite_gu.apps.container", "--nodes", "controller_node,reeling_node"],
         env=isolated_env(domain),
