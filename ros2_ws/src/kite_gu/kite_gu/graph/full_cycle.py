@@ -218,6 +218,7 @@ def run(
     :class:`Graph` about every 0.1 s (e.g. to sample the processes' memory); ``say`` takes
     the launcher's and the monitor's lines (default: stderr).
     """
+    own = say  # the caller's, for every line; else the launcher's get a prefix, not the monitor's
     say = say or _say
     p = sc.params
     cycles = p.control.supervisor.cycles
