@@ -218,7 +218,7 @@ def run(
     :class:`Graph` about every 0.1 s (e.g. to sample the processes' memory); ``say`` takes
     the launcher's and the monitor's lines (default: stderr).
     """
-    own = say  # the caller's, for every line; else the launcher's get a prefix, not the monitor's
+    own = say  # the caller's for every line; else only the launcher's lines get a prefix
     say = say or _say
     p = sc.params
     cycles = p.control.supervisor.cycles
@@ -240,7 +240,7 @@ def run(
         faults = ProcessFaults(list(sc.process_faults), g) if sc.process_faults else None
         tick = (lambda: on_tick(g)) if on_tick else None
         t0 = time.monotonic()
-        with Monitor(cycles, faults=faults, on_progress=on_progress, on_tick=tick, say=say) as mon:
+        with Monitor(cycles, faults=faults, on_progress=on_progress, on_tick=tick, say=own) as mon:
             code = mon.run(max_sim_time=opts.max_sim_time or 1e9)
         wall = time.monotonic() - t0
         pids = {n: pr.pid for n, pr in g.procs.items()}
