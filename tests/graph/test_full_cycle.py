@@ -128,29 +128,27 @@ def test_bad_options_are_refused(tmp_path):
     assert proc.returncode == 2 and "--compression" in proc.stderr
 
 
+def _replay_matches(bag: Path, out: Path, hint: str = "") -> None:
+    """scripts/replay.sh of ``bag``, unpaced (as fast as the lockstep with the replayed
+    controller goes): every recorded estimate and steering command reproduced."""
+    rep = subprocess.run(
+        ["bash", str(ROOT / "scripts" / "replay.sh"), str(bag), "--rate", "0", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert rep.returncode == 0, rep.stdout[-3000:] + rep.stderr[-3000:] + hint
+    assert "outputs match" in rep.stdout
+    assert " 0 missing in the replay, 0 differ" in rep.stdout
+
+
 def test_replay_reproduces_the_recorded_decisions(flown, tmp_path):
     """The /gu/* sensor topics of the run, replayed into a live estimator and controller,
     give the recorded estimates and steering commands, stamp by stamp."""
     name, out, proc = flown
     if name != "elevation":
         pytest.skip("one replay is enough")
-    rep = subprocess.run(
-        [
-            "bash",
-            str(ROOT / "scripts" / "replay.sh"),
-            str(out / "bag"),
-            "--rate",
-            "0",  # as fast as the lockstep with the replayed controller goes
-            "--out",
-            str(tmp_path / "replay"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert rep.returncode == 0, rep.stdout[-3000:] + rep.stderr[-3000:]
-    assert "outputs match" in rep.stdout
-    assert " 0 missing in the replay, 0 differ" in rep.stdout
+    _replay_matches(out / "bag", tmp_path / "replay")
 
 
 def test_same_seed_gives_the_same_truth_in_the_bag(tmp_path):
@@ -194,24 +192,8 @@ def test_replay_of_the_committed_reference_bag(tmp_path):
     /gu/* sensor topics, reproduce the recorded estimates and steering commands."""
     ref = ROOT / "bags" / "reference"
     assert (ref / "bag" / "metadata.yaml").exists(), "bags/reference is missing"
-    rep = subprocess.run(
-        [
-            "bash",
-            str(ROOT / "scripts" / "replay.sh"),
-            str(ref / "bag"),
-            "--rate",
-            "0",  # as fast as the lockstep with the replayed controller goes
-            "--out",
-            str(tmp_path / "replay"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
     hint = (
         "\nIf the estimator or controller changed on purpose, re-record the reference with"
         " scripts/make_reference_bag.sh and commit it."
     )
-    assert rep.returncode == 0, rep.stdout[-3000:] + rep.stderr[-3000:] + hint
-    assert "outputs match" in rep.stdout
-    assert " 0 missing in the replay, 0 differ" in rep.stdout
+    _replay_matches(ref / "bag", tmp_path / "replay", hint)
