@@ -41,6 +41,12 @@ def spin(executor, stop: threading.Event, timeout_sec: float = 1.0) -> None:
             executor.spin_once(timeout_sec=timeout_sec)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # A callback that was publishing when SIGINT/SIGTERM shut the context down fails with
+        # "publisher's context is invalid": the shutdown wins, the process ends cleanly. Any
+        # other error (the context still up) is the callback's own.
+        if context.ok():
+            raise
     finally:
         stop.set()
 
