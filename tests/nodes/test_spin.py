@@ -100,6 +100,31 @@ sys.exit(spin.run([N], work=work, timeout_sec=0.1))
     assert code == 0, out
 
 
+def test_a_publish_cut_by_the_shutdown_ends_cleanly_but_other_errors_do_not():
+    """A timer publishing while SIGTERM shuts the context down fails inside spin_once
+    ("publisher's context is invalid"): the process still exits 0. The same publish made to
+    fail with the context up is the callback's error and ends the process with it."""
+    body = """
+import rclpy
+from std_msgs.msg import String
+class P(N):
+    def __init__(self):
+        super().__init__("spin_pub")
+        self.pub = self.create_publisher(String, "/spin_test", 1)
+    def tick(self):
+        if MODE == "shutdown":
+            rclpy.shutdown()  # what the SIGTERM handler does, here inside the callback
+        else:
+            self.pub.destroy()  # publishing on it fails, the context up
+        self.pub.publish(String(data="x"))
+sys.exit(spin.run([P], timeout_sec=0.1))
+"""
+    code, out = run_py('MODE = "shutdown"\n' + body, "spin_e")
+    assert code == 0, out
+    code, out = run_py('MODE = "error"\n' + body, "spin_f")
+    assert code != 0 and "Traceback" in out, out
+
+
 def test_a_refused_node_ends_the_process_with_its_code():
     body = """
 def refuse():
