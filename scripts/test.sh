@@ -2,7 +2,8 @@
 # The whole test suite: set-up (idempotent), then ruff lint, ruff format check and pytest.
 #   scripts/test.sh            the whole suite (what CI runs, .ci/run)
 #   scripts/test.sh --quick    lint and everything but the graph flights (tests/graph/, marker
-#                              `graph`): the edit loop, a few minutes
+#                              `graph`) and the slow end-to-end runs (marker `slow`): the edit
+#                              loop, under 3 minutes on 2 cores
 # Other arguments go to pytest, e.g. `scripts/test.sh -m "not slow" -k core`.
 set -euo pipefail
 
@@ -20,7 +21,7 @@ cd "$REPO"
 quick=()
 if [[ "${1:-}" == "--quick" ]]; then
   shift
-  quick=(-m "not graph")
+  quick=(-m "not graph and not slow")
 fi
 failed=()
 

@@ -4,7 +4,7 @@ The tests are grouped by unit: ``core/`` (the ROS-free core), ``apps/`` (the in-
 analysis, reproduction, envelope, scenario options, docs), ``nodes/`` (single node processes and
 the ROS glue) and ``graph/`` (the node graph flown: full cycles, faults, replays, the network
 split, the launcher). Everything under ``graph/`` that flies the graph carries the ``graph``
-marker, which ``scripts/test.sh --quick`` leaves out. ``rosutil`` (next to this file) is the one
+marker, which ``scripts/test.sh --quick`` leaves out (with the ``slow`` ones). ``rosutil`` (next to this file) is the one
 harness for tests that start node processes.
 """
 
