@@ -4,8 +4,9 @@ The tests are grouped by unit: ``core/`` (the ROS-free core), ``apps/`` (the in-
 analysis, reproduction, envelope, scenario options, docs), ``nodes/`` (single node processes and
 the ROS glue) and ``graph/`` (the node graph flown: full cycles, faults, replays, the network
 split, the launcher). Everything under ``graph/`` that flies the graph carries the ``graph``
-marker, which ``scripts/test.sh --quick`` leaves out (with the ``slow`` ones). ``rosutil`` (next to this file) is the one
-harness for tests that start node processes.
+marker, which ``scripts/test.sh --quick`` leaves out (with the ``slow`` ones). ``rosutil``
+(next to this file) is the one harness for tests that start node processes; ``ros_env``
+below is their isolation.
 """
 
 import sys
@@ -25,3 +26,14 @@ def pytest_configure(config: pytest.Config) -> None:
             "or run scripts/setup.sh once and `source env.sh` in this shell first.",
             returncode=pytest.ExitCode.USAGE_ERROR,
         )
+
+
+@pytest.fixture()
+def ros_env():
+    """This test in a ROS domain of its own (discovery on this machine only): the environment
+    for the processes it starts, also applied to this process for its own participants, and
+    restored afterwards (``rosutil.isolation``, over ``kite_gu.graph.processes.isolated_env``)."""
+    from rosutil import isolation
+
+    with isolation() as env:
+        yield env

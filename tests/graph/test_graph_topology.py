@@ -6,7 +6,6 @@ from __future__ import annotations
 import time
 
 import pytest
-from rosutil import isolation
 
 from kite_gu.graph import topology
 from kite_gu.graph.observe import Observer
@@ -25,9 +24,9 @@ def _endpoints(obs: Observer, name: str) -> tuple[set[str], set[str]]:
     return pubs, subs
 
 
-def test_the_tables_are_what_the_nodes_create(tmp_path):
+def test_the_tables_are_what_the_nodes_create(tmp_path, ros_env):
     nodes = ("recorder_node", "estimator_node", "controller_node", "reeling_node", "sim_node")
-    with isolation() as env, Graph(tmp_path / "logs", env=env) as g, Observer("topo") as obs:
+    with Graph(tmp_path / "logs", env=ros_env) as g, Observer("topology_test") as obs:
         g.start_node("recorder_node", ["-p", f"output:={tmp_path / 'bag'}"])
         for n in nodes[1:4]:
             g.start_node(n, ["-p", "use_sim_time:=true"])

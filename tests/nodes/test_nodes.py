@@ -11,7 +11,7 @@ import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rosutil import NodeProcess, isolation, spin_until
+from rosutil import NodeProcess, spin_until
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -23,13 +23,12 @@ pytestmark = pytest.mark.integration
 
 
 @pytest.fixture()
-def ros():
-    with isolation() as env:
-        rclpy.init()
-        node = Node("test_driver", parameter_overrides=[Parameter("use_sim_time", value=False)])
-        yield node, env
-        node.destroy_node()
-        rclpy.shutdown()
+def ros(ros_env):
+    rclpy.init()
+    node = Node("test_driver", parameter_overrides=[Parameter("use_sim_time", value=False)])
+    yield node, ros_env
+    node.destroy_node()
+    rclpy.shutdown()
 
 
 def _sensors(node: Node):
