@@ -1,7 +1,7 @@
 """The scenario options of a run and their one mapping to parameters.
 
 The in-process run (``scripts/run.sh``, :mod:`kite_gu.apps.cycles`), the node graph
-(``scripts/full_cycle.sh``, :mod:`kite_gu.apps.full_cycle_args`), the paper reproduction
+(``scripts/full_cycle.sh``, :mod:`kite_gu.graph.full_cycle`), the paper reproduction
 (:mod:`kite_gu.apps.reproduce`) and the envelope sweep (:mod:`kite_gu.apps.envelope`) all
 describe a run with these options; :func:`overrides` is the only place that turns them into
 parameters:

@@ -9,7 +9,7 @@ Values are parsed as YAML scalars (``--set wind.speed=6``, ``--set control.retra
 written one per line to ``--process-faults`` for the script that runs them. A bad key, type,
 value or fault exits with code 2 and a message naming it; nothing is written then. The
 ``--set`` and ``--fault`` handling is :func:`kite_gu.scenario.build`'s (the scenario options of
-``scripts/full_cycle.sh`` and ``scripts/run.sh``, which :mod:`kite_gu.apps.full_cycle_args`
+``scripts/full_cycle.sh`` and ``scripts/run.sh``, which :mod:`kite_gu.graph.full_cycle`
 parses); ``scripts/netns_split.sh`` writes its parameter file with this tool.
 """
 

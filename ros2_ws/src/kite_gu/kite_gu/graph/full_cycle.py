@@ -153,7 +153,7 @@ def _say(text: str) -> None:
 
 @dataclass
 class Options:
-    """What a run needs beyond its scenario (the graph options of full_cycle_args)."""
+    """What a run needs beyond its scenario (the graph options of :func:`parser`)."""
 
     compression: str = "none"
     compose: bool = False

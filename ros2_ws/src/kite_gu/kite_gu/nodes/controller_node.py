@@ -1,5 +1,5 @@
 """controller_node: the phase supervisor with the traction, transition and both retraction
-controllers (core/control.py) on the ROS graph.
+controllers (core/control/) on the ROS graph.
 
 Answers every ``/estimator/estimate`` with ``/gu/steering_cmd`` of the same stamp, publishes
 ``/controller/state`` (references, errors, target, gains; the mode in ``header.frame_id``) and

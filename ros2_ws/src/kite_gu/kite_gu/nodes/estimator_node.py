@@ -1,4 +1,4 @@
-"""estimator_node: the ground-unit state estimator (core/estimator.py) on the ROS graph.
+"""estimator_node: the ground-unit state estimator (core/estimator/) on the ROS graph.
 
 Subscribes the ground unit's sensor topics and the phase; publishes ``/estimator/estimate``
 and ``/estimator/wind`` (docs/interfaces.md). One estimator update per stamp: when the line

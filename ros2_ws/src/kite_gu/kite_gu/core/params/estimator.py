@@ -8,7 +8,7 @@ from .. import laws
 from .schema import choice, param, record
 from .sources import PAPER_SYS
 
-# Estimator settings (used by core/estimator.py).
+# Estimator settings (used by core/estimator/).
 DIRECTION_SOURCES = ("auto", "anemometer", "traction")
 
 _FILTER_SRC = "chosen: rate error about 0.01-0.02 rad/s in simulated figure-eights (tests)"
