@@ -18,10 +18,21 @@ INFRA = {"/rosout", "/parameter_events", "/clock"}
 
 
 def _endpoints(obs: Observer, name: str) -> tuple[set[str], set[str]]:
+    """The node's topics as the observer sees them (none while its name is not known yet:
+    a node's name reaches the other participants a moment after its endpoints can)."""
+    from rclpy._rclpy_pybind11 import NodeNameNonExistentError
+
     n = obs.node
-    pubs = {t for t, _ in n.get_publisher_names_and_types_by_node(name, "/")} - INFRA
-    subs = {t for t, _ in n.get_subscriber_names_and_types_by_node(name, "/")} - INFRA
+    try:
+        pubs = {t for t, _ in n.get_publisher_names_and_types_by_node(name, "/")} - INFRA
+        subs = {t for t, _ in n.get_subscriber_names_and_types_by_node(name, "/")} - INFRA
+    except NodeNameNonExistentError:
+        return set(), set()
     return pubs, subs
+
+
+def _tables(name: str) -> tuple[set[str], set[str]]:
+    return set(topology.PUBLISHES[name]) - INFRA, set(topology.SUBSCRIBES[name]) - INFRA
 
 
 def test_the_tables_are_what_the_nodes_create(tmp_path, ros_env):
@@ -32,15 +43,16 @@ def test_the_tables_are_what_the_nodes_create(tmp_path, ros_env):
             g.start_node(n, ["-p", "use_sim_time:=true"])
         g.start_node("sim_node", ["-p", "sim.startup_subscribers:=3"])
         obs.wait_connected(nodes, timeout=60.0)
-        # the recorder subscribes a topic once it sees its publisher: give it the sim's too
-        want = set(topology.SUBSCRIBES["recorder_node"]) - INFRA
-        end = time.monotonic() + 30.0
-        while _endpoints(obs, "recorder_node")[1] < want and time.monotonic() < end:
+        # until every node's endpoints are seen (the recorder subscribes a topic once it sees
+        # its publisher, the sim's last), then they must be the tables' exactly
+        end = time.monotonic() + 60.0
+        while time.monotonic() < end:
+            seen = {n: _endpoints(obs, n) for n in nodes}
+            if all(seen[n][0] >= _tables(n)[0] and seen[n][1] >= _tables(n)[1] for n in nodes):
+                break
             time.sleep(0.1)
         for n in nodes:
-            pubs, subs = _endpoints(obs, n)
-            assert pubs == set(topology.PUBLISHES[n]) - INFRA, n
-            assert subs == set(topology.SUBSCRIBES[n]) - INFRA, n
+            assert _endpoints(obs, n) == _tables(n), n
         assert {n: g[n].running() for n in nodes} == dict.fromkeys(nodes, True)
         codes = g.stop(last=["recorder_node"])
     assert set(codes.values()) <= {0, -15}, codes
