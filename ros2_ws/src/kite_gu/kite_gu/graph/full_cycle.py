@@ -173,7 +173,7 @@ class Result:
     wall: float
     """wall seconds from the sim's start to the end of the cycles"""
     exit_codes: dict
-    pids: dict
+    """``{name: exit code}`` of the stopped processes"""
 
     @property
     def code(self) -> int:
@@ -232,7 +232,7 @@ def run(
         except NotConnected as exc:
             g.close()
             say(f"the nodes did not come up ({exc}); see {out / 'logs'}/")
-            return Result(out, 6, None, 0.0, g.exited(), {})
+            return Result(out, 6, None, 0.0, g.exited())
         # sim_node waits for the command publishers and for the subscribers of its streams
         # (estimator, reeling, recorder) before the first step, so nothing is lost at the start
         sim_args = ["-p", f"config:={out / 'params.yaml'}", "-p", "sim.startup_subscribers:=3"]
@@ -243,7 +243,6 @@ def run(
         with Monitor(cycles, faults=faults, on_progress=on_progress, on_tick=tick, say=own) as mon:
             code = mon.run(max_sim_time=opts.max_sim_time or 1e9)
         wall = time.monotonic() - t0
-        pids = {n: pr.pid for n, pr in g.procs.items()}
         # the nodes first, all at once, then the recorder (started first), which hears all
         codes = g.stop(last=["recorder_node"])
     metrics = subprocess.run(
@@ -259,7 +258,7 @@ def run(
         ],
         check=False,
     ).returncode
-    return Result(out, code, metrics, wall, codes, pids)
+    return Result(out, code, metrics, wall, codes)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -59,6 +59,7 @@ from kite_gu.graph.processes import (
     Interrupted,
     interrupt_on_signals,
     isolated_env,
+    join,
     node_command,
     python_command,
 )
@@ -579,7 +580,7 @@ def run(args: argparse.Namespace, out: Path) -> int:
 def environment(profile: Path | None) -> None:
     """Discovery on this machine plus the static peer, a fresh domain, the profile: set in
     this process's environment, which every process of the run inherits."""
-    os.environ.update(isolated_env())
+    join(isolated_env())
     os.environ.pop("ROS_LOCALHOST_ONLY", None)
     if profile is not None:
         os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(profile)
