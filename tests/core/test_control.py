@@ -660,6 +660,20 @@ def test_cycle_metrics_hand_computed():
     assert "*" in format_table(c)
 
 
+def test_the_last_cycle_ends_where_done_begins_whatever_the_tail():
+    """A graph run goes on for a moment after 'done' until it is stopped: the metrics of its
+    cycles do not depend on how long."""
+    t = np.arange(0.0, 30.0, 0.5)
+    phase = np.where(t < 10, "traction", np.where(t < 20, "retraction", "done"))
+    power = np.where(phase == "traction", 1000.0, np.where(phase == "retraction", -500.0, 77.0))
+    args = (np.full_like(t, 0.5), np.zeros_like(t), 100 + t, np.full_like(t, 300.0), power)
+    short = cycle_metrics(t[:41], phase[:41], *(a[:41] for a in args), 1.0, 0.0)
+    long = cycle_metrics(t, phase, *args, 1.0, 0.0)
+    assert short == long and len(long) == 1 and long[0].complete
+    assert long[0].end == 20.0  # the first 'done' sample joins the integral, as a next cycle's
+    assert long[0].mean_power == pytest.approx(long[0].net_energy / 20.0)
+
+
 # --------------------------------------------------------------------------- closed loop
 @pytest.fixture(scope="module", params=["elevation", "velocity_angle"])
 def three_cycles(request):

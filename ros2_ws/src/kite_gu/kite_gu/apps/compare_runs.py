@@ -47,8 +47,13 @@ WALL_KEYS = (
     "created",
     "control_latency",
     "bag",
+    "sim_node",
+    "sim_time",
+    "samples",
 )
-"""JSON keys that hold wall-clock measurements, not results of the run"""
+"""JSON keys that hold wall-clock measurements, not results of the run: also ``sim_node`` (its
+last ``/diagnostics``, sent on the wall clock), ``sim_time`` and ``samples`` (how long a graph
+run went on after its last cycle until it was stopped; the cycles end where ``done`` begins)"""
 
 
 class Unreadable(RuntimeError):

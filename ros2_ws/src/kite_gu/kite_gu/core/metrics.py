@@ -5,7 +5,9 @@ Input: equally or unequally spaced samples (time [s], phase text, true elevation
 [rad], line length [m], line force [N], mechanical power at the drum [W], elevation reference
 [rad] and wind direction [rad]; optionally the reel-in speed the supervisor scheduled [m/s] and
 the drum's reel-out speed [m/s]). A *cycle* starts where a traction phase starts and ends where
-the next traction phase starts (or at the end of the data); traction resumed after a ``safe``
+the next traction phase starts, where ``done`` starts (the samples after it are the tail of the
+run, as long as the run happened to go on), or at the end of the data; traction resumed after a
+``safe``
 interruption of traction continues its cycle. A cycle without a retraction phase is
 *incomplete*. Energies integrate the drum's mechanical power ``P = T_m l_dot / r_d`` (``> 0``
 generated) with the trapezoidal rule over the samples of each phase.
@@ -166,9 +168,12 @@ def cycle_metrics(
             starts.append(a)
         if name != "safe":
             before = name
+    done = [a for name, a, _ in segs if name == "done"]
+    n_end = done[0] if done else n  # the last cycle ends where 'done' begins
+    starts = [a for a in starts if a < n_end]
     if not starts:
         return []
-    bounds = starts + [n]
+    bounds = starts + [n_end]
     out: list[CycleMetrics] = []
     for k in range(len(starts)):
         i0, i1 = bounds[k], bounds[k + 1]
