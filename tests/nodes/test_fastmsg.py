@@ -522,7 +522,8 @@ def test_reeling_fast_path_publishes_what_the_slow_path_does(ros):
         t = 0.01 * k
         if k % 150 == 0:
             phase = phases[(k // 150) % len(phases)]
-            fast.phase = slow.phase = Phase(phase)
+            fast.follow.latched(Phase(phase))
+            slow.follow.latched(Phase(phase))
         speed = rng.uniform(-3.0, 3.0)
         data = serialize_message(_drums(rng, t, 60.0, speed, rng.uniform(0.0, 2000.0)))
         fast._on_drums(data)

@@ -41,9 +41,9 @@ PUBLISHES: dict[str, tuple[str, ...]] = {
 
 SUBSCRIBES: dict[str, tuple[str, ...]] = {
     "sim_node": (itf.STEERING_CMD, itf.MAIN_DRUM_CMD),
-    "estimator_node": (itf.LINE_ANGLES, itf.DRUMS, itf.WIND, itf.PHASE),
+    "estimator_node": (itf.LINE_ANGLES, itf.DRUMS, itf.WIND, itf.PHASE, itf.CONTROLLER_STATE),
     "controller_node": (itf.ESTIMATE,),
-    "reeling_node": (itf.DRUMS, itf.PHASE, itf.REEL_IN_SCALE, itf.REEL_IN_SPEED),
+    "reeling_node": (itf.DRUMS, itf.PHASE, itf.CONTROLLER_STATE),
     "recorder_node": tuple(sorted({t for n, ts in PUBLISHES.items() for t in ts})),
 }
 """node -> the topics it subscribes (the recorder: everything the graph publishes)"""

@@ -1,9 +1,15 @@
 """estimator_node: the ground-unit state estimator (core/estimator/) on the ROS graph.
 
-Subscribes the ground unit's sensor topics and the phase; publishes ``/estimator/estimate``
-and ``/estimator/wind`` (docs/interfaces.md). One estimator update per stamp: when the line
-angles and the drums of the same stamp have both arrived (lockstep delivers both every
-period), or, if one stream runs ahead, as soon as a newer stamp shows the other will not come.
+Subscribes the ground unit's sensor topics and the controller's state; publishes
+``/estimator/estimate`` and ``/estimator/wind`` (docs/interfaces.md). One estimator update per
+stamp: when the line angles and the drums of the same stamp have both arrived (lockstep
+delivers both every period), or, if one stream runs ahead, as soon as a newer stamp shows the
+other will not come. The traction-wind fit runs while the controller's phase of the step before
+is traction, taken from its stamped ``/controller/state`` (kite_gu.ros.previous_step; before
+the first state: traction); in lockstep (parameter ``lockstep``, default ``use_sim_time``) a
+stamp waits up to ``estimator.controller_wait_wall`` for that state, so a run is the same run
+twice; a controller that stopped answering costs one such wait, then the newest state received
+(and the latched ``/controller/phase`` if it came later) is used.
 Anemometer samples are queued and fused by the first update at or after their stamp. The
 load-cell force travels as ``effort[0]`` of ``/gu/drums`` and enters the update of its stamp
 together with the drum encoders.
@@ -19,7 +25,7 @@ standard publisher of the same content) sends; anything else is decoded in full 
 and values patched in place (one template per ``frame_id``), published as bytes: they decode
 to the messages ``codecs.estimate_message`` and ``codecs.wind_message`` build.
 
-Start-up in lockstep (``use_sim_time``): the sensor topics are subscribed once
+Start-up in lockstep: the sensor topics are subscribed once
 ``/estimator/estimate`` is matched to the controller (a subscriber that publishes
 ``/gu/steering_cmd``), at most 10 s after start (``connect.when_connected``): sim_node waits
 for these subscriptions, so the first estimates cannot be lost to discovery.
@@ -27,6 +33,7 @@ for these subscriptions, so the first estimates cannot be lost to discovery.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -46,6 +53,7 @@ from kite_gu.core.sensors import (
 from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
+from kite_gu.ros.previous_step import PreviousStep
 from kite_gu.ros.vocab import OK, WARN, Phase
 
 #: stamps waiting for their partner before an incomplete one is estimated anyway
@@ -58,8 +66,11 @@ _DRUMS = codecs.DRUMS_READER
 class EstimatorNode(KiteNode):
     def __init__(self) -> None:
         super().__init__("estimator_node", ("estimator",))
+        self.declare_lockstep()
         self.est = Estimator(self.params.estimator)
         self.phase = Phase.TRACTION
+        wait = self.params.estimator.controller_wait_wall if self.lockstep else 0.0
+        self.follow = PreviousStep(wait)
         self._pending: dict[int, dict] = {}
         self._pending_wall: dict[int, float] = {}  # wall time the first sample of a stamp came
         self._dropped: set[str] = set()  # streams given up on until their next sample
@@ -75,6 +86,13 @@ class EstimatorNode(KiteNode):
         self._est_wires = fastmsg.WireCache(codecs.estimate_wire)
         self._wind_wire = codecs.vector_wire("gu")
         self.create_subscription(String, itf.PHASE, self.guarded(self._on_phase), itf.LATCHED_QOS)
+        self.create_subscription(
+            JointState,
+            itf.CONTROLLER_STATE,
+            self.guarded(self._on_controller_state),
+            itf.STREAM_QOS,
+            raw=True,
+        )
         self.last: Estimate | None = None
         # in lockstep, the sensor inputs once the estimate reaches the controller
         self._start_timer = connect.when_connected(
@@ -113,7 +131,17 @@ class EstimatorNode(KiteNode):
             self.count("rejected_phases")
             self.diag_message = f"rejected phase {msg.data!r}"
             return
-        self.phase = phase
+        self.follow.latched(phase)
+
+    def _on_controller_state(self, data: bytes) -> None:
+        step = codecs.control_step(data)
+        if isinstance(step, str):
+            self.count("rejected_controller_states")
+            self.diag_message = f"rejected /controller/state: {step}"
+            return
+        self.follow.add(step)
+        if self._pending:
+            self._drain()
 
     def _on_wind(self, msg: Vector3Stamped) -> None:
         self._wind.append(codecs.anemometer_sample(msg))
@@ -182,22 +210,34 @@ class EstimatorNode(KiteNode):
             self._pending_wall[ns] = time.monotonic()
         else:
             entry.update(samples)
-        # An entry is estimated once it has both line angles and drums. Topics are delivered
-        # independently, so one stream may run a few stamps ahead. An incomplete entry waits
-        # for its other stream (see _flush_stale), except while that stream is known to have
-        # dropped out, and at most until MAX_PENDING newer stamps wait behind it.
+        self._drain()
+
+    def _drain(self) -> None:
+        """Run the due updates, oldest stamp first.
+
+        An entry is estimated once it has both line angles and drums. Topics are delivered
+        independently, so one stream may run a few stamps ahead. An incomplete entry waits for
+        its other stream (see _flush_stale), except while that stream is known to have dropped
+        out, and at most until MAX_PENDING newer stamps wait behind it. A complete entry waits
+        for the controller's step before it (kite_gu.ros.previous_step), in lockstep only.
+        """
         while self._pending:
             oldest = min(self._pending)
             entry = self._pending[oldest]
             missing = {"angles", "drums"}.difference(entry)
-            if not missing or missing <= self._dropped or len(self._pending) > MAX_PENDING:
-                del self._pending[oldest]
-                del self._pending_wall[oldest]
-                if missing:
-                    self.count("incomplete_stamps")
-                self._update(oldest, entry)
-            else:
+            crowded = len(self._pending) > MAX_PENDING
+            if not (not missing or missing <= self._dropped or crowded):
                 break
+            step = self.follow.choose(
+                oldest, self._last_ns, self._pending_wall[oldest], time.monotonic(), crowded
+            )
+            if step is None:
+                break
+            del self._pending[oldest]
+            del self._pending_wall[oldest]
+            if missing:
+                self.count("incomplete_stamps")
+            self._update(oldest, entry, step.phase)
 
     def _flush_stale(self) -> None:
         """Wall timer: a stamp that waited ``estimator.sync_timeout_wall`` for its other
@@ -205,7 +245,9 @@ class EstimatorNode(KiteNode):
         stamps are estimated as soon as their present stream arrives, until it is back."""
         if not self._pending:
             return
-        limit = time.monotonic() - self.params.estimator.sync_timeout_wall
+        self._drain()  # a wait for the controller's step may have run out
+        now = time.monotonic()
+        limit = now - self.params.estimator.sync_timeout_wall
         while self._pending:
             oldest = min(self._pending)
             if self._pending_wall[oldest] > limit:
@@ -214,9 +256,11 @@ class EstimatorNode(KiteNode):
             del self._pending_wall[oldest]
             self._dropped.update({"angles", "drums"}.difference(entry))
             self.count("incomplete_stamps")
-            self._update(oldest, entry)
+            step = self.follow.choose(oldest, self._last_ns, -math.inf, now, force=True)
+            self._update(oldest, entry, step.phase)
 
-    def _update(self, ns: int, entry: dict) -> None:
+    def _update(self, ns: int, entry: dict, phase: Phase) -> None:
+        self.phase = phase
         t = ns * 1e-9
         wind = None
         while self._wind and self._wind[0].stamp <= t + 1e-9:
@@ -266,6 +310,8 @@ class EstimatorNode(KiteNode):
             "phi_w": e.phi_w,
             "c": e.c,
             "traction_valid": e.traction_valid,
+            "phase": self.phase.value,
+            "controller_waits_timed_out": self.follow.timeouts,
             **{f"core_rejected_{k}": v for k, v in self.est.rejections.items()},
         }
 

@@ -1,40 +1,47 @@
 """reeling_node: torque reeling of the main drum (core/reeling.py) on the ROS graph.
 
 Answers every ``/gu/drums`` message with ``/gu/main_drum_cmd`` of the same stamp: the torque
-for the last phase received on ``/controller/phase`` (``traction`` until the first one arrives),
-the main drum's reel-out speed (``velocity[0]``) and the load-cell force (``effort[0]``); in
-retraction the reel-in speed is the last ``/controller/reel_in_speed`` (the supervisor's
-choice from the wind estimate; the requested ``control.reeling.retraction_speed`` until one
-arrives), scaled by the last ``/controller/reel_in_scale`` (the overfly protection and the
-transition's ramp), both published on change. The
-command is bounded and slew-rate limited by the core; a malformed message is refused and
-answered with the last command (the drum is never handed a NaN). ``/reeling/state`` carries the
-torque, the speed reference and the unbounded torque (the mode in ``header.frame_id``).
+for the main drum's reel-out speed (``velocity[0]``), the load-cell force (``effort[0]``) and
+the controller's output of the step before, taken from its stamped ``/controller/state``
+(kite_gu.ros.previous_step): the phase, and in retraction the reel-in speed (the supervisor's
+choice from the wind estimate; NaN: the requested ``control.reeling.retraction_speed``) scaled
+by the reel-in scale (the overfly protection and the transition's ramp). Before the first
+state: traction. In lockstep (parameter ``lockstep``, default ``use_sim_time``) the drums of a
+step wait up to ``control.reeling.controller_wait_wall`` for that state, so a run is the same
+run twice; a controller that stopped answering costs one such wait, then the newest state
+received (and the latched ``/controller/phase`` if it came later: the controller's watchdog
+publishes ``safe``) is used. The command is bounded and slew-rate limited by the core; a
+malformed message is refused and answered with the last command (the drum is never handed a
+NaN). ``/reeling/state`` carries the torque, the speed reference and the unbounded torque (the
+mode in ``header.frame_id``).
 
-Speed (kite_gu.ros.fastmsg, the layouts in kite_gu.ros.codecs): ``/gu/drums`` is read from its
-raw bytes when it has the layout sim_node publishes; anything else is decoded in full and
-checked as before. The command and the state are serialized templates (one per mode for the
-state) with the stamp and values patched in place, published as bytes.
+Speed (kite_gu.ros.fastmsg, the layouts in kite_gu.ros.codecs): ``/gu/drums`` and
+``/controller/state`` are read from their raw bytes when they have the layout our nodes
+publish; anything else is decoded in full and checked as before. The command and the state are
+serialized templates (one per mode for the state) with the stamp and values patched in place,
+published as bytes.
 
-Start-up in lockstep (``use_sim_time``): ``/gu/drums`` is subscribed once
-``/gu/main_drum_cmd`` is matched to the ground unit (a subscriber that publishes
-``/gu/drums``), at most 10 s after start (``connect.when_connected``): sim_node waits for
-this subscription, so the first commands cannot be lost to discovery.
+Start-up in lockstep: ``/gu/drums`` is subscribed once ``/gu/main_drum_cmd`` is matched to the
+ground unit (a subscriber that publishes ``/gu/drums``), at most 10 s after start
+(``connect.when_connected``): sim_node waits for this subscription, so the first commands
+cannot be lost to discovery.
 """
 
 from __future__ import annotations
 
 import math
 import sys
+import time
 
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, String
+from std_msgs.msg import String
 
 from kite_gu.core.reeling import Reeling, ReelingOutput
 from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
+from kite_gu.ros.previous_step import PreviousStep
 from kite_gu.ros.vocab import OK, WARN, Phase
 
 _DRUMS = codecs.DRUMS_READER
@@ -43,6 +50,7 @@ _DRUMS = codecs.DRUMS_READER
 class ReelingNode(KiteNode):
     def __init__(self) -> None:
         super().__init__("reeling_node", ("control",))
+        self.declare_lockstep()
         self.reel = Reeling(self.params)
         self.phase = Phase.TRACTION
         self.pub_cmd = self.create_publisher(JointState, itf.MAIN_DRUM_CMD, itf.STREAM_QOS)
@@ -50,16 +58,23 @@ class ReelingNode(KiteNode):
         # header.frame_id: this process as the command's source (sim_node arbitrates)
         self._cmd_wire = codecs.main_drum_cmd_wire(fastmsg.source_id(self.get_name()))
         self._state_wires = fastmsg.WireCache(codecs.reeling_state_wire)
+        wait = self.params.control.reeling.controller_wait_wall if self.lockstep else 0.0
+        self.follow = PreviousStep(wait)
         self.create_subscription(String, itf.PHASE, self.guarded(self._on_phase), itf.LATCHED_QOS)
+        self.create_subscription(
+            JointState,
+            itf.CONTROLLER_STATE,
+            self.guarded(self._on_controller_state),
+            itf.STREAM_QOS,
+            raw=True,
+        )
         self.reel_in_scale = 1.0
-        self._last_ns = -1  # stamp of the last drums answered [ns]
-        self.create_subscription(
-            Float64, itf.REEL_IN_SCALE, self.guarded(self._on_scale), itf.LATCHED_QOS
-        )
         self.reel_in_speed = math.nan  # until the supervisor says: the requested speed
-        self.create_subscription(
-            Float64, itf.REEL_IN_SPEED, self.guarded(self._on_speed), itf.LATCHED_QOS
-        )
+        self._last_ns = -1  # stamp of the last drums taken [ns]
+        self._prev_ns = -1  # stamp of the last drums answered [ns]
+        self._queue: list[tuple] = []  # drums waiting for the controller's step before
+        if self.lockstep:
+            self.create_timer(0.005, self.guarded(self._drain), clock=self.steady)
         self.last: ReelingOutput | None = None
         # no drums for input_timeout_wall: WARN; the ground unit keeps the last (bounded) torque
         self.watch_input(itf.DRUMS, self.params.control.supervisor.input_timeout_wall)
@@ -85,23 +100,17 @@ class ReelingNode(KiteNode):
             self.count("rejected_phases")
             self.diag_message = f"rejected phase {msg.data!r}"
             return
-        self.phase = phase
+        self.follow.latched(phase)
 
-    def _on_scale(self, msg: Float64) -> None:
-        v = msg.data
-        if not (0.0 <= v <= 1.0):
-            self.count("rejected_reel_in_scale")
-            self.diag_message = f"rejected reel_in_scale {v!r} (expected 0..1)"
+    def _on_controller_state(self, data: bytes) -> None:
+        step = codecs.control_step(data)
+        if isinstance(step, str):
+            self.count("rejected_controller_states")
+            self.diag_message = f"rejected /controller/state: {step}"
             return
-        self.reel_in_scale = v
-
-    def _on_speed(self, msg: Float64) -> None:
-        v = msg.data
-        if not (0.0 < v < 20.0):
-            self.count("rejected_reel_in_speed")
-            self.diag_message = f"rejected reel_in_speed {v!r} (expected 0 < v < 20 m/s)"
-            return
-        self.reel_in_speed = v
+        self.follow.add(step)
+        if self._queue:
+            self._drain()
 
     def _on_drums(self, data: bytes) -> None:
         self.fed(itf.DRUMS)
@@ -136,7 +145,8 @@ class ReelingNode(KiteNode):
                 self._send(*stamp, torque)
 
     def _answer(self, sec: int, nsec: int, t: float, speed: float, force: float) -> None:
-        """The command stamped ``sec, nsec`` (the drums'), and the state."""
+        """The drums stamped ``sec, nsec``: answered once the controller's step before is
+        known (:meth:`_drain`)."""
         ns = sec * 1_000_000_000 + nsec
         if ns <= self._last_ns:
             # repeated or going backwards: the reeling's clock (ramps, slew) never runs back
@@ -147,17 +157,35 @@ class ReelingNode(KiteNode):
         self._last_ns = ns
         if not (math.isfinite(speed) and math.isfinite(force)):
             self.count("drums_non_finite")
-        phase = self.phase.value
-        out = self.reel.update(t, phase, speed, force, self.reel_in_scale, self.reel_in_speed)
-        self.last = out
-        self._send(sec, nsec, out.torque)
-        w = self._state_wires.get(out.mode)
-        if w is None:
-            self.pub_state.publish(codecs.reeling_state_message(out, t))
-        else:
-            values = codecs.reeling_state_values(out)
-            self.pub_state.publish(w.encode(*fastmsg.split_stamp(t), values))
-        self.count("commands")
+        self._queue.append((ns, sec, nsec, t, speed, force, time.monotonic()))
+        self._drain()
+
+    def _drain(self) -> None:
+        """Answer the waiting drums whose controller step is known (or waited for long
+        enough); a newer drums sample behind one ends its wait."""
+        while self._queue:
+            ns, sec, nsec, t, speed, force, ready = self._queue[0]
+            step = self.follow.choose(
+                ns, self._prev_ns, ready, time.monotonic(), force=len(self._queue) > 1
+            )
+            if step is None:
+                return
+            del self._queue[0]
+            self._prev_ns = ns
+            self.phase = step.phase
+            self.reel_in_scale, self.reel_in_speed = step.reel_in_scale, step.reel_in_speed
+            out = self.reel.update(
+                t, step.phase.value, speed, force, step.reel_in_scale, step.reel_in_speed
+            )
+            self.last = out
+            self._send(sec, nsec, out.torque)
+            w = self._state_wires.get(out.mode)
+            if w is None:
+                self.pub_state.publish(codecs.reeling_state_message(out, t))
+            else:
+                values = codecs.reeling_state_values(out)
+                self.pub_state.publish(w.encode(*fastmsg.split_stamp(t), values))
+            self.count("commands")
 
     def _send(self, sec: int, nsec: int, torque: float) -> None:
         value = float(torque) if math.isfinite(torque) else 0.0
@@ -179,6 +207,8 @@ class ReelingNode(KiteNode):
             "torque": o.torque,
             "speed_ref": o.speed_ref,
             "reel_in_speed": self.reel_in_speed,
+            "reel_in_scale": self.reel_in_scale,
+            "controller_waits_timed_out": self.follow.timeouts,
         }
 
 

@@ -30,6 +30,7 @@ from kite_gu.core.simulator import Truth
 
 from . import fastmsg
 from . import interface as itf
+from .previous_step import ControlStep
 from .vocab import Phase
 
 _NAN = math.nan
@@ -313,6 +314,39 @@ def controller_state_message(out: ControlOutput, t: float) -> JointState:
 def controller_state_wire(mode: str) -> fastmsg.Wire:
     """``/controller/state`` template for one mode: ``encode(sec, nsec, values)``."""
     return fastmsg.joint_wire(itf.CONTROLLER_NAMES, mode, position=_N_CTL)
+
+
+CONTROLLER_STATE_READER = fastmsg.JointReader(itf.CONTROLLER_NAMES, (_N_CTL, 0, 0))
+_I_PHASE = itf.CONTROLLER_NAMES.index("phase_code")
+_I_SCALE = itf.CONTROLLER_NAMES.index("reel_in_scale")
+_I_SPEED = itf.CONTROLLER_NAMES.index("reel_in_speed")
+_PHASES = tuple(Phase)
+
+
+def control_step(data: bytes) -> ControlStep | str:
+    """The :class:`~kite_gu.ros.previous_step.ControlStep` of ``/controller/state`` bytes
+    (the fast reader, else the full decoder and checks), or the reason it is refused."""
+    r = CONTROLLER_STATE_READER.read(data)
+    if r is not None:
+        sec, nsec, _, p, _, _ = r
+    else:
+        try:
+            msg = deserialize_message(data, JointState)
+        except Exception as exc:  # noqa: BLE001 - whatever the decoder refuses is malformed
+            return f"cannot decode: {exc!r}"
+        c = itf.check_joint_state(msg, itf.CONTROLLER_NAMES, need_position=True)
+        if not c.ok:
+            return c.error
+        sec, nsec, p = msg.header.stamp.sec, msg.header.stamp.nanosec, c.position
+    code = p[_I_PHASE]
+    if not (code == code and 0 <= code < len(_PHASES) and code == int(code)):
+        return f"phase_code {code!r} is not a phase"
+    scale, speed = p[_I_SCALE], p[_I_SPEED]
+    if not (0.0 <= scale <= 1.0 or scale != scale):  # NaN: no scaling (core/reeling.py)
+        return f"reel_in_scale {scale!r} (expected 0..1)"
+    if not (0.0 < speed < 20.0 or speed != speed):  # NaN: the requested speed
+        return f"reel_in_speed {speed!r} (expected 0 < v < 20 m/s)"
+    return ControlStep(sec * 1_000_000_000 + nsec, _PHASES[int(code)], scale, speed)
 
 
 # ----------------------------------------------------------------------- reeling state

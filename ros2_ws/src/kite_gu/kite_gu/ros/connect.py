@@ -30,11 +30,12 @@ def when_connected(
     Connected: the graph shows a subscription on the publisher's topic from a node that
     publishes ``partner_topic`` (the node that answers: the controller for the estimate, the
     ground unit for the commands), and every subscription the graph shows on the topic is
-    matched by the publisher. Only with ``use_sim_time`` (lockstep with sim_node): there a
+    matched by the publisher. Only in lockstep with sim_node (the node's ``lockstep``
+    parameter, by default ``use_sim_time``): there a
     message a reliable, volatile writer sends before it has matched its reader is lost, and
     sim_node then waits for a deadline. sim_node starts when its samples have matched
     subscribers; with this, those exist only once every node downstream is connected, so the
-    first step cannot be lost to discovery. Without sim time ``start()`` runs at once.
+    first step cannot be lost to discovery. Otherwise ``start()`` runs at once.
 
     Checked every ``period`` wall seconds; returns the wall timer (cancelled once ``start``
     has run), or ``None`` when ``start`` ran at once.
@@ -54,7 +55,10 @@ def when_connected(
         }
         return any((i.node_namespace, i.node_name) in partners for i in subs)
 
-    if not node.get_parameter("use_sim_time").value or connected():
+    lockstep = getattr(node, "lockstep", None)
+    if lockstep is None:
+        lockstep = node.get_parameter("use_sim_time").value
+    if not lockstep or connected():
         start()
         return None
     t0 = time.monotonic()

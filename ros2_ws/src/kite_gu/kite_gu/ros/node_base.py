@@ -148,6 +148,26 @@ class KiteNode(Node):
         self.diag_message = "ok"
 
     # ------------------------------------------------------------------------------ params
+    def declare_lockstep(self) -> bool:
+        """Declare the control nodes' parameter ``lockstep`` (default: ``use_sim_time``) and
+        return it (also as ``self.lockstep``)."""
+        sim_time = bool(self.get_parameter("use_sim_time").value)
+        desc = ParameterDescriptor(
+            description="the ground unit waits for this node's answers each step (sim_node in "
+            "lockstep): inputs are taken once the outputs reach their partner, and a step "
+            "waits for the controller's output of the step before; default: use_sim_time "
+            "[bool]",
+            read_only=True,
+        )
+        try:
+            value = self.declare_parameter("lockstep", sim_time, desc).value
+        except Exception as exc:  # noqa: BLE001 - rclpy raises InvalidParameterTypeException
+            raise SystemExit(self._fatal(f"parameter lockstep: {exc}")) from None
+        if not isinstance(value, bool):
+            raise SystemExit(self._fatal(f"parameter lockstep: need true or false, got {value!r}"))
+        self.lockstep = value
+        return value
+
     def _fatal(self, text: str) -> int:
         self.get_logger().fatal(text)
         print(f"{self.get_name()}: error: {text}", file=sys.stderr)

@@ -188,6 +188,17 @@ class ReelingParams:
         0.0,
         source=_TUNED,
     )
+    controller_wait_wall: float = param(
+        0.5,
+        "s",
+        "reeling_node in lockstep: wall time the drums of a step wait for the controller's "
+        "state of the step before (phase, reel-in scale and speed) before the newest one "
+        "received is taken; waited once when the controller stops answering "
+        "(kite_gu.ros.previous_step)",
+        0.0,
+        source="chosen: as estimator.sync_timeout_wall, above the scheduling stalls of a loaded "
+        "machine, so lockstep runs are the same run twice",
+    )
     overfly_release_force: float = param(
         60.0,
         "N",

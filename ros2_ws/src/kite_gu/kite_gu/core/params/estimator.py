@@ -134,6 +134,16 @@ class EstimatorParams:
         "microseconds) and the scheduling stalls of a loaded machine, so a late sample is not "
         "taken for a dropout; paid once per dropout",
     )
+    controller_wait_wall: float = param(
+        0.5,
+        "s",
+        "estimator_node in lockstep: wall time a stamp waits for the controller's state of the "
+        "step before (its phase decides the traction fit) before it goes by the newest one "
+        "received; waited once when the controller stops answering (kite_gu.ros.previous_step)",
+        0.0,
+        source="chosen: as sync_timeout_wall, above the scheduling stalls of a loaded machine, "
+        "so lockstep runs are the same run twice",
+    )
     input_timeout_wall: float = param(
         1.0,
         "s",
