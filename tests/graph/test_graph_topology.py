@@ -40,7 +40,7 @@ def test_the_tables_are_what_the_nodes_create(tmp_path, ros_env):
     with Graph(tmp_path / "logs", env=ros_env) as g, Observer("topology_test") as obs:
         g.start_node("recorder_node", ["-p", f"output:={tmp_path / 'bag'}"])
         for n in nodes[1:4]:
-            g.start_node(n, ["-p", "use_sim_time:=true"])
+            g.start_node(n, list(topology.LOCKSTEP_ARGS[n]))
         g.start_node("sim_node", ["-p", "sim.startup_subscribers:=3"])
         obs.wait_connected(nodes, timeout=60.0)
         # until every node's endpoints are seen (the recorder subscribes a topic once it sees
@@ -60,7 +60,12 @@ def test_the_tables_are_what_the_nodes_create(tmp_path, ros_env):
 
 def test_links_count_both_sides():
     links = topology.links(["recorder_node", "controller_node", "estimator_node"])
-    assert links["/estimator/estimate"] == (1, 2)  # estimator -> controller, recorder
+    # estimator -> recorder; the controller takes estimates only once sim_node takes its
+    # commands (its lockstep input), so without sim_node it is not waited for
+    assert links["/estimator/estimate"] == (1, 1)
+    with_sim = topology.links(["recorder_node", "controller_node", "estimator_node", "sim_node"])
+    assert with_sim["/estimator/estimate"] == (1, 2)  # ... and the controller
+    assert with_sim["/gu/line_angles"] == (1, 2)  # sim -> estimator, recorder
     assert links["/controller/phase"] == (1, 2)  # controller -> estimator, recorder
     assert links["/diagnostics"] == (3, 1)  # the recorder reports its own state too
     assert "/gu/line_angles" not in links  # no sim: nobody publishes it

@@ -240,6 +240,8 @@ def test_reeling_node_torque_follows_eqn_t_mot_opt_and_the_phase(ros):
         ("estimator_node", "estimator.angle_noise_std:=-1.0", "estimator.angle_noise_std"),
         ("controller_node", "control.retraction.k_theta:=2.5", "control.retraction.k_theta"),
         ("reeling_node", "control.reeling.torque_min:=900.0", "control.reeling.torque_min"),
+        ("reeling_node", "lockstep:=3", "lockstep"),
+        ("estimator_node", "estimator.controller_wait_wall:=-1.0", "controller_wait_wall"),
     ],
 )
 def test_bad_parameters_are_refused_at_start(ros, name, arg, field):

@@ -190,16 +190,15 @@ def start_nodes(g: Graph, out: Path, opts: Options) -> list[str]:
         "recorder_node",
         ["-p", config, "-p", f"output:={out / 'bag'}", "-p", f"compression:={opts.compression}"],
     )
-    sim_time = ["-p", config, "-p", "use_sim_time:=true"]
     if opts.compose:
         g.start(
             "container",
             [*python_command("kite_gu.apps.container"), "--nodes", ",".join(topology.CONTAINED)]
-            + ["--ros-args", *sim_time],
+            + ["--ros-args", "-p", config, "-p", "use_sim_time:=true"],
         )
     else:
         for n in CONTROL_NODES:
-            g.start_node(n, sim_time)
+            g.start_node(n, ["-p", config, *topology.LOCKSTEP_ARGS[n]])
     return ["recorder_node", *CONTROL_NODES]
 
 

@@ -3,6 +3,10 @@
 :class:`Monitor` subscribes ``/controller/phase``, ``/clock``, ``/diagnostics`` (and
 ``/controller/state`` when a controller restart needs its cycle and side) in its own rclpy
 context and prints one line per phase change (sim time, cycle, real-time factor) to stderr.
+It watches, it does not take part: ``/clock`` (100 messages per sim second) is not handled
+message by message but read when needed (best effort, depth 1: the newest value, every 50 ms
+wall, every 5 ms while a process fault is due, and at each phase change), and the monitor's
+node runs on the wall clock, so the run is not slowed by its observer.
 :meth:`Monitor.run` returns
 
 * 0 when the phase ``done`` is published (all cycles flown), :data:`DONE_TAIL_S` of sim time
@@ -33,6 +37,7 @@ from dataclasses import dataclass
 from kite_gu.core.faults import ProcessFault
 from kite_gu.graph.processes import Graph
 from kite_gu.ros import interface as itf
+from kite_gu.ros.fastmsg import clock_ns
 
 EXIT_DONE, EXIT_SIM_TIME, EXIT_SIM_ENDED, EXIT_STALLED, EXIT_NO_START = 0, 3, 4, 5, 6
 
@@ -124,17 +129,27 @@ class Monitor:
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.parameter import Parameter
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
         from std_msgs.msg import String
 
         self.context = Context()
         rclpy.init(context=self.context)
-        self.node = rclpy.create_node(
-            "monitor",
-            context=self.context,
-            parameter_overrides=[Parameter("use_sim_time", value=True)],
+        self.node = rclpy.create_node("monitor", context=self.context)
+        # /clock is read by polling (_poll_clock): its node is never added to the executor
+        self._clock_node = rclpy.create_node("monitor_clock", context=self.context)
+        self._clock_sub = self._clock_node.create_subscription(
+            Clock,
+            itf.CLOCK,
+            lambda msg: None,
+            QoSProfile(
+                history=HistoryPolicy.KEEP_LAST,
+                depth=1,
+                reliability=ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.VOLATILE,
+            ),
+            raw=True,
         )
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -151,7 +166,6 @@ class Monitor:
         self.resume: dict = {}  # the controller's phase, cycle and side (for a restart)
         n = self.node
         n.create_subscription(String, itf.PHASE, self._on_phase, itf.LATCHED_QOS)
-        n.create_subscription(Clock, itf.CLOCK, self._on_clock, itf.CLOCK_QOS)
         n.create_subscription(DiagnosticArray, itf.DIAGNOSTICS, self._on_diag, 50)
         if faults is not None and any(f.node == "controller_node" for f in faults.todo):
             n.create_subscription(JointState, itf.CONTROLLER_STATE, self._on_state, 10)
@@ -162,8 +176,14 @@ class Monitor:
             self.resume["side"] = p[6]
             self.resume["cycle"] = p[7]
 
-    def _on_clock(self, msg) -> None:
-        self.progress.sim_t = itf.from_time(msg.clock)
+    def _poll_clock(self) -> None:
+        """The newest ``/clock`` received, if one came since the last poll."""
+        sub = self._clock_sub
+        with sub.handle:
+            got = sub.handle.take_message(sub.msg_type, sub.raw)
+        if got is None:
+            return
+        self.progress.sim_t = clock_ns(got[0]) * 1e-9
         self.last_clock_wall = time.monotonic()
 
     def _on_diag(self, msg) -> None:
@@ -177,6 +197,7 @@ class Monitor:
                 self.sim_ended = ended
 
     def _on_phase(self, msg) -> None:
+        self._poll_clock()
         pr = self.progress
         if msg.data == "traction" and pr.phase in ("retraction",):
             pr.cycle += 1
@@ -205,9 +226,10 @@ class Monitor:
     ) -> int:
         """Spin until the run ends; the exit code of the module docstring."""
         self.wall0 = time.monotonic()
-        step = 0.02 if self.faults else 0.1
         while True:
-            self.executor.spin_once(timeout_sec=step)
+            due = self.faults is not None and bool(self.faults.todo or self.faults.later)
+            self.executor.spin_once(timeout_sec=0.005 if due else 0.05)
+            self._poll_clock()
             now = time.monotonic()
             if self.faults is not None:
                 self.faults.step(self.progress.sim_t, self.resume)
@@ -236,6 +258,7 @@ class Monitor:
         self.executor.remove_node(self.node)
         self.executor.shutdown()
         self.node.destroy_node()
+        self._clock_node.destroy_node()
         self.context.try_shutdown()
 
     def __enter__(self) -> Monitor:

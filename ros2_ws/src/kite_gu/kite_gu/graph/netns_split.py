@@ -429,7 +429,7 @@ class Run:
             if not self.bring_up(DISCOVERY_TIMEOUT_S[1]):
                 raise fail(self.out, "the ctl namespace does not see the recorder across the link")
         for n in CONTROL_NODES:
-            self.node("ctl", n, "-p", "use_sim_time:=true")
+            self.node("ctl", n, *topology.LOCKSTEP_ARGS[n])
         # the recorder (gu) must have subscribed to every topic of the ctl nodes, and the
         # probes to theirs, before the sim starts (both sides of discovery, seen from gu)
         self.launch("gu", "observe", self.observe_args())

@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 from kite_gu.apps import replay_check
+from kite_gu.graph import topology
 from kite_gu.graph.observe import NotConnected, Observer
 from kite_gu.graph.processes import Graph, Interrupted, interrupt_on_signals, isolated_env, join
 from kite_gu.ros import interface as itf
@@ -68,7 +69,7 @@ def run(bag: Path, params: Path, out: Path, rate: float, env: dict | None = None
         rec = ["-p", f"output:={out / 'replayed'}", "-p", f"topics:={topics}"]
         g.start_node("recorder_node", rec)
         for n in ("estimator_node", "controller_node"):
-            g.start_node(n, ["-p", config, "-p", "use_sim_time:=true"])
+            g.start_node(n, ["-p", config, *topology.LOCKSTEP_ARGS[n]])
         try:
             with Observer("replay_observer") as obs:
                 obs.wait_connected(

@@ -51,8 +51,30 @@ SUBSCRIBES: dict[str, tuple[str, ...]] = {
 CONTAINED = ("estimator_node", "controller_node", "reeling_node")
 """the nodes ``--compose`` runs in one container process"""
 
-SIM_TIME = ("estimator_node", "controller_node", "reeling_node")
-"""the nodes that run on sim time (``use_sim_time:=true``; they also subscribe /clock)"""
+LOCKSTEP_ARGS: dict[str, tuple[str, ...]] = {
+    "estimator_node": ("-p", "lockstep:=true"),
+    "controller_node": ("-p", "use_sim_time:=true"),
+    "reeling_node": ("-p", "lockstep:=true"),
+}
+"""the arguments that run each control node in lockstep with sim_node: the controller on sim
+time (its watchdog stamps the neutral commands with the step the ground unit waits for, from
+``/clock``), the estimator and the reeling on the wall clock with ``lockstep:=true`` (their
+outputs carry their inputs' stamps; ``/clock``, 100 messages per sim second, would only stamp
+their diagnostics). The container (``--compose``) runs all three on sim time, which implies
+``lockstep``."""
+
+
+LOCKSTEP_INPUTS: dict[str, tuple[str, ...]] = {
+    "estimator_node": (itf.LINE_ANGLES, itf.DRUMS, itf.WIND),
+    "controller_node": (itf.ESTIMATE,),
+    "reeling_node": (itf.DRUMS,),
+}
+"""the subscriptions a control node in lockstep makes only once its output reaches the node
+that answers it (``kite_gu.ros.connect.when_connected``): the controller's once sim_node takes
+its commands, the estimator's once the controller takes its estimate, the reeling's once
+sim_node takes its command. They cannot appear before sim_node is up, so :func:`wanted` leaves
+them out when ``sim_node`` is not among the nodes (waiting for them then only ran into the
+nodes' 10 s timeout)."""
 
 
 def wanted(
@@ -64,10 +86,15 @@ def wanted(
 
     Only topics some started node subscribes or publishes are listed; ``topics`` narrows the
     result further; ``subscribes`` replaces the table's entry of a node (a recorder told to
-    record some topics only). A node name not in the tables raises ``KeyError``.
+    record some topics only). Without ``sim_node`` among the nodes, the control nodes'
+    :data:`LOCKSTEP_INPUTS` are left out. A node name not in the tables raises ``KeyError``.
     """
     nodes = list(nodes)
-    subs = dict(SUBSCRIBES, **(subscribes or {}))
+    subs = dict(SUBSCRIBES)
+    if "sim_node" not in nodes:
+        for n, late in LOCKSTEP_INPUTS.items():
+            subs[n] = tuple(t for t in subs[n] if t not in late)
+    subs.update(subscribes or {})
     out: dict[str, list[int]] = {}
     for n in nodes:
         for t in PUBLISHES[n]:

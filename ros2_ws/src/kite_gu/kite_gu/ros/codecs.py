@@ -37,11 +37,7 @@ _NAN = math.nan
 
 
 # ------------------------------------------------------------------------------ /clock
-def clock_ns(data: bytes) -> int:
-    """Sim time [ns] of a serialized ``rosgraph_msgs/Clock`` (CDR: 4-byte header, then
-    ``int32 sec``, ``uint32 nanosec``; either byte order)."""
-    sec, nsec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
-    return sec * 1_000_000_000 + nsec
+clock_ns = fastmsg.clock_ns  # the wire reading, where the launcher's monitor takes it too
 
 
 def clock_wire() -> fastmsg.Wire:

@@ -41,6 +41,13 @@ SENT_SEC, SENT_NSEC = 0x5EC0_5EC0, 987_654_321  # sentinel stamp of the template
 _FIELDS = ("position", "velocity", "effort")
 
 
+def clock_ns(data: bytes) -> int:
+    """Sim time [ns] of a serialized ``rosgraph_msgs/Clock`` (CDR: 4-byte header, then
+    ``int32 sec``, ``uint32 nanosec``; either byte order)."""
+    sec, nsec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
 def split_stamp(t: float) -> tuple[int, int]:
     """``(sec, nanosec)`` of ``t`` seconds, exactly as :func:`interface.to_time` rounds."""
     return divmod(int(round(t * 1e9)), 1_000_000_000)
