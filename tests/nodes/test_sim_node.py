@@ -227,6 +227,24 @@ def test_every_step_has_its_samples(answered_run):
 
 
 @pytest.mark.integration
+def test_the_viewer_topics_go_out_at_the_viewer_rate():
+    """sim.viewer_rate = 20 Hz: /sim/kite_odom and /sim/wind every 5th step (from t = 0),
+    /sim/state and the samples every step."""
+    cmd, sim = run_lockstep({}, "sim.duration:=1.0", "sim.viewer_rate:=20.0")
+    try:
+        wait_for(lambda: len(cmd.state) >= 101, 25.0, "101 /sim/state messages")
+        wait_for(lambda: cmd.last_diag().get("ended") == "duration", 5.0, "ended=duration")
+        viewer = [k * DT_NS for k in range(0, 101, 5)]
+        for msgs in (cmd.odom, cmd.sim_wind):
+            assert [itf.stamp_ns(m.header.stamp) for m in msgs] == viewer
+        assert [itf.stamp_ns(m.header.stamp) for m in cmd.state] == [k * DT_NS for k in range(101)]
+        assert len(cmd.drums) == 100
+    finally:
+        cmd.close()
+        sim.kill()
+
+
+@pytest.mark.integration
 def test_no_missed_deadlines_and_rejected_commands_counted(answered_run):
     cmd, sim = answered_run
     d = cmd.last_diag()

@@ -44,6 +44,7 @@ sim:
   mode: lockstep
   lockstep_deadline: 1.0
   realtime_factor: 1.0
+  viewer_rate: 0.0
   startup_timeout: 20.0
   startup_subscribers: 0
   duration: 0.0

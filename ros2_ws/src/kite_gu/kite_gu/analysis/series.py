@@ -517,7 +517,7 @@ def load_run(
     # --- wind ---------------------------------------------------------------------------
     if SIM_WIND in have and source:
         ws, wv = rawbag.read_vectors(msgs.pop(SIM_WIND), raw.topics[SIM_WIND])
-        w = _at(base, ws, wv)
+        w = _held(base, ws, wv)  # every step, or held at sim.viewer_rate
         s["wind_x"], s["wind_y"], s["wind_z"] = w[:, 0], w[:, 1], w[:, 2]
         s["wind_speed"] = np.hypot(w[:, 0], w[:, 1])
         s["wind_radial"] = radial_wind(s["theta"], s["phi"], w[:, 0], w[:, 1], w[:, 2])

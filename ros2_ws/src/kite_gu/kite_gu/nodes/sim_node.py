@@ -1,9 +1,9 @@
 """sim_node: the simulated ground unit and kite (core/simulator.py) on the ROS graph.
 
 Publishes ``/clock``, the ground-unit samples ``/gu/line_angles``, ``/gu/drums``, ``/gu/wind``
-and the truth ``/sim/kite_odom``, ``/sim/wind``, ``/sim/state``; takes ``/gu/steering_cmd`` and
-``/gu/main_drum_cmd`` (docs/interfaces.md). The step period is ``dt = 1 / control.rate`` (read
-from the parameter file, not a ROS parameter of this node).
+and the truth ``/sim/kite_odom``, ``/sim/wind`` (at ``sim.viewer_rate``), ``/sim/state``;
+takes ``/gu/steering_cmd`` and ``/gu/main_drum_cmd`` (docs/interfaces.md). The step period is
+``dt = 1 / control.rate`` (read from the parameter file, not a ROS parameter of this node).
 
 Time
     sim_node owns ``/clock`` and never uses sim time itself: start-up waits and deadlines are
@@ -97,7 +97,7 @@ SECTIONS = (
     "sim",
 )
 #: Parameters that may change while the node runs; everything else is read at start.
-RUNTIME_PARAMS = ("lockstep_deadline", "realtime_factor", "duration")
+RUNTIME_PARAMS = ("lockstep_deadline", "realtime_factor", "duration", "viewer_rate")
 _POLL = 0.05  # [s] wall period of the start-up / deadline checks (at most)
 _NAN = math.nan
 
@@ -128,6 +128,7 @@ class SimNode(KiteNode):
         self.mode = p.sim.mode
         self.dt = 1.0 / p.control.rate
         self.dt_ns = int(round(self.dt * 1e9))
+        self.viewer_every = _viewer_every(p)
         self.r_drum = p.main_drum.radius
         self.sim = Simulator(p)
         # injected faults (sim.faults, docs/faults.md): the samples the controllers get and the
@@ -204,6 +205,7 @@ class SimNode(KiteNode):
             self.check_timer.timer_period_ns = int(self._check_period(new) * 1e9)
         if new.sim.realtime_factor != old.sim.realtime_factor and self.step_timer is not None:
             self.step_timer.timer_period_ns = int(self.dt / new.sim.realtime_factor * 1e9)
+        self.viewer_every = _viewer_every(new)
 
     # -------------------------------------------------------------------------- commands
     def _reject(self, topic: str, why: str) -> None:
@@ -372,9 +374,10 @@ class SimNode(KiteNode):
                 effort = (self.force, _NAN, _NAN)
                 self.pub_drums.publish(self.w_drums.encode(sec, nsec, s.lengths, s.speeds, effort))
             self.lock.samples_sent(time.monotonic())
-        # truth
-        self.pub_odom.publish(self.w_odom.encode(sec, nsec, tr.position, tr.velocity))
-        self.pub_sim_wind.publish(self.w_sim_wind.encode(sec, nsec, tr.wind_at_kite))
+        # truth (the viewer topics at sim.viewer_rate)
+        if self.lock.k % self.viewer_every == 0:
+            self.pub_odom.publish(self.w_odom.encode(sec, nsec, tr.position, tr.velocity))
+            self.pub_sim_wind.publish(self.w_sim_wind.encode(sec, nsec, tr.wind_at_kite))
         position, rates = codecs.sim_state_values(tr, self.r_drum)
         self.pub_state.publish(self.w_state.encode(sec, nsec, position, rates))
 
@@ -439,6 +442,13 @@ class SimNode(KiteNode):
             values[f"latency_{topic}_max_ms"] = lat["max_ms"]
             values[f"latency_{topic}_samples"] = tracker.count
         return values
+
+
+def _viewer_every(p) -> int:
+    """Publish the viewer topics every this many steps (``sim.viewer_rate``)."""
+    if p.sim.viewer_rate <= 0.0:
+        return 1
+    return max(1, round(p.control.rate / p.sim.viewer_rate))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -47,6 +47,17 @@ class SimParams:
     realtime_factor: float = param(
         1.0, "-", "real-time mode: sim seconds per wall second", 0.01, 100.0
     )
+    viewer_rate: float = param(
+        0.0,
+        "Hz",
+        "sim_node: rate of the viewer topics /sim/kite_odom and /sim/wind (0: every step); they "
+        "go out every round(control.rate / viewer_rate)-th step (at most every step), "
+        "/sim/state stays at every step",
+        0.0,
+        source="chosen: every step, as the analysis has always had them; 10-20 Hz is plenty "
+        "for a viewer and saves two of the graph's thirteen messages per step "
+        "(docs/benchmarks.md)",
+    )
     startup_timeout: float = param(
         20.0,
         "s",
