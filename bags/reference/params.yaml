@@ -41,6 +41,7 @@ sim:
   mode: lockstep
   lockstep_deadline: 1.0
   realtime_factor: 1.0
+  viewer_rate: 0.0
   startup_timeout: 20.0
   startup_subscribers: 0
   duration: 0.0
@@ -50,10 +51,11 @@ sim:
 estimator: {angle_jerk_psd: 2.0, angle_noise_std: 0.0035, angle_rate_init_std: 1.0, angle_accel_init_std: 1.0,
   length_jerk_psd: 5.0, length_noise_std: 0.002, speed_noise_std: 0.02, length_rate_init_std: 2.0, length_accel_init_std: 2.0,
   c_fixed: 0.0, c_scale: 1.0, c_fallback: 0.05, line_angle_timeout: 0.1, drum_timeout: 0.1, load_cell_timeout: 0.1,
-  anemometer_timeout: 1.0, wind_hold: 60.0, sync_timeout_wall: 0.5, input_timeout_wall: 1.0, direction_source: auto,
-  wind_speed_source: auto, force_time_constant: 0.5, anemometer_time_constant: 10.0, anemometer_height: 5.0,
-  shear_exponent: 0.0, min_height: 0.5, air_density: 1.2, wing_area: 9.0, lift_coefficient: 0.8, efficiency: 3.5,
-  gravity_mass: 3.5, traction_window: 20.0, traction_min_samples: 300, traction_min_phi_spread: 0.1, traction_hold: 120.0}
+  anemometer_timeout: 1.0, wind_hold: 60.0, sync_timeout_wall: 0.5, controller_wait_wall: 0.5, input_timeout_wall: 1.0,
+  direction_source: auto, wind_speed_source: auto, force_time_constant: 0.5, anemometer_time_constant: 10.0,
+  anemometer_height: 5.0, shear_exponent: 0.0, min_height: 0.5, air_density: 1.2, wing_area: 9.0, lift_coefficient: 0.8,
+  efficiency: 3.5, gravity_mass: 3.5, traction_window: 20.0, traction_min_samples: 300, traction_min_phi_spread: 0.1,
+  traction_hold: 120.0}
 control:
   rate: 100.0
   theta_ref: 1.0
@@ -82,8 +84,9 @@ control:
     velocity_angle_feedforward: load
     max_steering: 1.0
   supervisor: {max_length: 90, min_length: 50.0, cycles: 1, min_elevation: 0.15, recovery_margin: 0.1,
-    max_elevation: 1.35, overfly_azimuth: 2.2, overfly_stop_azimuth: 2.5, max_line_force: 2500.0, safe_elevation: 1.1,
-    estimate_timeout: 0.5, input_timeout_wall: 1.0}
+    max_elevation: 1.35, overfly_azimuth: 2.2, overfly_stop_azimuth: 2.5, safe_elevation: 1.1, estimate_timeout: 0.5,
+    input_timeout_wall: 1.0}
   reeling: {traction_coefficient: 0.0, torque_min: 20.0, torque_max: 400.0, retraction_mode: speed, retraction_speed: -2.5,
     reel_in_schedule: wind, reel_in_margin: 0.8, max_static_azimuth: 1.9, min_reel_in_speed: 0.5, transition_speed: 0.0,
-    overfly_release_force: 60.0, retraction_torque: 30.0, speed_gain: 400.0, acceleration: 1.0, torque_rate: 400.0}
+    controller_wait_wall: 0.5, overfly_release_force: 60.0, retraction_torque: 30.0, speed_gain: 400.0,
+    acceleration: 1.0, torque_rate: 400.0}
