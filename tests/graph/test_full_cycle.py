@@ -128,6 +128,23 @@ def test_bad_options_are_refused(tmp_path):
     assert proc.returncode == 2 and "--compression" in proc.stderr
 
 
+def test_no_record_flies_the_control_graph_alone(tmp_path):
+    """--no-record: no recorder, no bag, the monitor's account only (here: 8 s of sim time,
+    the limit ends the run, so the exit code says the cycles were not flown)."""
+    out = tmp_path / "run"
+    proc = _run(out, "--no-record", "--cycles", "1", "--max-sim-time", "8", timeout=180)
+    assert proc.returncode == 1, proc.stderr[-3000:]
+    assert "sim-time limit 8.0 s reached" in proc.stderr
+    assert "x real time, not recorded (--no-record)" in proc.stderr
+    assert not (out / "bag").exists() and not (out / "metrics.json").exists()
+    assert sorted(p.stem for p in (out / "logs").glob("*.log")) == [
+        "controller_node",
+        "estimator_node",
+        "reeling_node",
+        "sim_node",
+    ]
+
+
 def _replay_matches(bag: Path, out: Path, hint: str = "") -> None:
     """scripts/replay.sh of ``bag``, unpaced (as fast as the lockstep with the replayed
     controller goes): every recorded estimate and steering command reproduced."""

@@ -1,7 +1,7 @@
 """Fly full power cycles through the ROS 2 node graph and record everything to a bag.
 
     python -m kite_gu.graph.full_cycle [SCENARIO OPTIONS] [--realtime] [--compression none|zstd]
-        [--compose] [--max-sim-time S] [--out DIR]       (what scripts/full_cycle.sh runs)
+        [--compose] [--no-record] [--max-sim-time S] [--out DIR]   (what scripts/full_cycle.sh runs)
 
 The steps, in order: options (:func:`parser`, :func:`resolve`), the run's directory with
 ``params.yaml``; the recorder, then the estimator, controller and reeling nodes (or one
@@ -100,6 +100,12 @@ def parser() -> argparse.ArgumentParser:
         help="estimator, controller and reeling in one process (a component container)",
     )
     g.add_argument(
+        "--no-record",
+        action="store_true",
+        help="fly without the recorder: no bag and no metrics, the monitor's lines only (a "
+        "benchmark of the control graph alone, a smoke run)",
+    )
+    g.add_argument(
         "--max-sim-time",
         type=_positive_seconds,
         metavar="S",
@@ -159,6 +165,7 @@ class Options:
     compose: bool = False
     max_sim_time: float | None = None
     connect_timeout: float = CONNECT_TIMEOUT_S
+    record: bool = True
 
 
 @dataclass
@@ -169,27 +176,30 @@ class Result:
     monitor: int
     """the monitor's exit code (0: the cycles are done; see kite_gu.graph.monitor)"""
     metrics: int | None
-    """bag_metrics' exit code (None: not run, the graph did not come up)"""
+    """bag_metrics' exit code (None: not run: the graph did not come up, or no recorder)"""
     wall: float
     """wall seconds from the sim's start to the end of the cycles"""
     exit_codes: dict
     """``{name: exit code}`` of the stopped processes"""
+    recorded: bool = True
+    """False: flown without the recorder (``--no-record``)"""
 
     @property
     def code(self) -> int:
         """The script's exit code: 0 only if every cycle completed within the safety bounds."""
-        if self.monitor != 0 or self.metrics is None:
+        if self.monitor != 0:
             return 1
-        return self.metrics
+        if not self.recorded:
+            return 0  # --no-record: the monitor's word is all there is
+        return 1 if self.metrics is None else self.metrics
 
 
 def start_nodes(g: Graph, out: Path, opts: Options) -> list[str]:
     """The recorder and the control nodes (or their container); the names started."""
     config = f"config:={out / 'params.yaml'}"
-    g.start_node(
-        "recorder_node",
-        ["-p", config, "-p", f"output:={out / 'bag'}", "-p", f"compression:={opts.compression}"],
-    )
+    if opts.record:
+        rec = ["-p", f"output:={out / 'bag'}", "-p", f"compression:={opts.compression}"]
+        g.start_node("recorder_node", ["-p", config, *rec])
     if opts.compose:
         g.start(
             "container",
@@ -199,7 +209,7 @@ def start_nodes(g: Graph, out: Path, opts: Options) -> list[str]:
     else:
         for n in CONTROL_NODES:
             g.start_node(n, ["-p", config, *topology.LOCKSTEP_ARGS[n]])
-    return ["recorder_node", *CONTROL_NODES]
+    return ["recorder_node", *CONTROL_NODES] if opts.record else list(CONTROL_NODES)
 
 
 def run(
@@ -234,16 +244,30 @@ def run(
             return Result(out, 6, None, 0.0, g.exited())
         # sim_node waits for the command publishers and for the subscribers of its streams
         # (estimator, reeling, recorder) before the first step, so nothing is lost at the start
-        sim_args = ["-p", f"config:={out / 'params.yaml'}", "-p", "sim.startup_subscribers:=3"]
+        # (without the recorder: nothing to wait for beyond its inputs' subscribers)
+        want = 3 if opts.record else 0
+        sim_args = [
+            "-p",
+            f"config:={out / 'params.yaml'}",
+            "-p",
+            f"sim.startup_subscribers:={want}",
+        ]
         g.start_node("sim_node", sim_args)
         faults = ProcessFaults(list(sc.process_faults), g) if sc.process_faults else None
         tick = (lambda: on_tick(g)) if on_tick else None
         t0 = time.monotonic()
         with Monitor(cycles, faults=faults, on_progress=on_progress, on_tick=tick, say=own) as mon:
             code = mon.run(max_sim_time=opts.max_sim_time or 1e9)
+            sim_t = mon.progress.sim_t
         wall = time.monotonic() - t0
         # the nodes first, all at once, then the recorder (started first), which hears all
-        codes = g.stop(last=["recorder_node"])
+        codes = g.stop(last=["recorder_node"] if opts.record else [])
+    if not opts.record:
+        say(
+            f"{sim_t:.1f} s of sim time in {wall:.1f} s wall, "
+            f"{sim_t / wall if wall > 0 else 0.0:.1f}x real time, not recorded (--no-record)"
+        )
+        return Result(out, code, None, wall, codes, recorded=False)
     metrics = subprocess.run(
         [
             *python_command("kite_gu.apps.bag_metrics"),
@@ -269,14 +293,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{ap.prog}: error: {exc}", file=sys.stderr)
         return 2
     out = write_run(sc, out)
-    opts = Options(args.compression, args.compose, args.max_sim_time)
+    opts = Options(args.compression, args.compose, args.max_sim_time, record=not args.no_record)
     try:
         with interrupt_on_signals():
             res = run(sc, out, opts)
     except Interrupted as exc:
         _say(f"interrupted ({exc}); every node stopped")
         return exc.exit_code
-    _say(f"bag {out / 'bag'}, metrics {out / 'metrics.json'}, logs {out / 'logs'}/")
+    if res.recorded:
+        _say(f"bag {out / 'bag'}, metrics {out / 'metrics.json'}, logs {out / 'logs'}/")
+    else:
+        _say(f"logs {out / 'logs'}/")
     if res.monitor != 0:
         _say(f"the run did not finish its cycles (monitor exit {res.monitor}); see {out}/logs/")
     return res.code
