@@ -3,8 +3,8 @@
 
 import pytest
 
-NOT_FLOWN = {"test_graph_processes.py"}
-"""modules of this group that start plain Python children, not the graph"""
+NOT_FLOWN = {"test_graph_processes.py", "test_rundir.py"}
+"""modules of this group that start plain Python children or none, not the graph"""
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

@@ -27,7 +27,7 @@ from pathlib import Path
 from kite_gu import scenario
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.params import SystemParams, load_params, replace_path, to_mapping
-from kite_gu.graph import topology
+from kite_gu.graph import rundir, topology
 from kite_gu.graph.monitor import Monitor, ProcessFaults, Progress
 from kite_gu.graph.observe import NotConnected, Observer
 from kite_gu.graph.processes import (
@@ -81,7 +81,10 @@ def parser() -> argparse.ArgumentParser:
     )
     # the script's: where --out goes by default (the repo's out/full_cycle)
     ap.add_argument("--default-out", default="out/full_cycle", help=argparse.SUPPRESS)
-    scenario.add_arguments(ap, out_help="output directory (default: out/full_cycle of the repo)")
+    scenario.add_arguments(
+        ap,
+        out_help="output directory (default: a new out/full_cycle/YYYY_MM_DD-HH_MM_SS of the repo)",
+    )
     g = ap.add_argument_group("node graph")
     g.add_argument(
         "--realtime",
@@ -136,9 +139,7 @@ def resolve(args: argparse.Namespace) -> tuple[scenario.Scenario, Path]:
             f"--compose: process faults ({sc.process_faults[0].text()}) need the nodes as "
             "separate processes"
         )
-    out = Path(args.out or args.default_out)
-    if (out / "bag").exists():
-        raise ConfigError(f"--out: {out / 'bag'} exists; choose another --out or remove it")
+    out = rundir.output_dir(args.out, args.default_out, "bag")
     return scenario.Scenario(params, sc.process_faults), out
 
 

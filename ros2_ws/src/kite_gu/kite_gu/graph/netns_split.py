@@ -53,7 +53,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from kite_gu.apps import run_params
-from kite_gu.graph import netns_probe, topology
+from kite_gu.core.errors import ConfigError
+from kite_gu.graph import netns_probe, rundir, topology
 from kite_gu.graph.processes import (
     Graph,
     Interrupted,
@@ -152,7 +153,11 @@ def parser() -> argparse.ArgumentParser:
         description="\n\n".join([paragraphs[0], *paragraphs[2:-1]]),  # not the synopsis, steps
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    ap.add_argument("--out", metavar="DIR", help="output directory (default: out/netns_split)")
+    ap.add_argument(
+        "--out",
+        metavar="DIR",
+        help="output directory (default: a new out/netns_split/YYYY_MM_DD-HH_MM_SS)",
+    )
     ap.add_argument("--cycles", type=_positive_int, default=1, metavar="N", help="default 1")
     ap.add_argument("--cut-at", type=_seconds, default=20.0, metavar="SIM_S", help="default 20")
     ap.add_argument("--cut-duration", type=_seconds, default=2.0, metavar="S", help="default 2")
@@ -601,9 +606,10 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_NO_NETNS
     if args.capture and shutil.which("tcpdump") is None:
         ap.error("--capture needs tcpdump")
-    out = Path(args.out or args.default_out)
-    if (out / "bag").exists():
-        ap.error(f"{out / 'bag'} exists; choose another --out or remove it")
+    try:
+        out = rundir.output_dir(args.out, args.default_out, "bag")
+    except ConfigError as exc:
+        ap.error(str(exc))
     (out / "logs").mkdir(parents=True, exist_ok=True)
     out = out.resolve()
     for f in [*(out / "logs").glob("*.jsonl"), out / "report.json", out / "metrics.json"]:

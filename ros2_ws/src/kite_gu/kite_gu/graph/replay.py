@@ -20,7 +20,8 @@ import sys
 from pathlib import Path
 
 from kite_gu.apps import replay_check
-from kite_gu.graph import topology
+from kite_gu.core.errors import ConfigError
+from kite_gu.graph import rundir, topology
 from kite_gu.graph.observe import NotConnected, Observer
 from kite_gu.graph.processes import Graph, Interrupted, interrupt_on_signals, isolated_env, join
 from kite_gu.ros import interface as itf
@@ -52,7 +53,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("bag", type=Path, help="bag directory (or .mcap) of a recorded run")
     ap.add_argument("--params", type=Path, help="parameter file (default: BAG/../params.yaml)")
     ap.add_argument("--rate", type=_rate, default=1.0, help="playback rate (0: unpaced)")
-    ap.add_argument("--out", type=Path, help="output directory (default: out/replay)")
+    ap.add_argument(
+        "--out", type=Path, help="output directory (default: a new out/replay/YYYY_MM_DD-HH_MM_SS)"
+    )
     ap.add_argument("--tol", type=float, default=1e-9, help="largest difference allowed")
     ap.add_argument("--default-out", default="out/replay", help=argparse.SUPPRESS)
     return ap
@@ -117,9 +120,10 @@ def main(argv: list[str] | None = None) -> int:
             if args.params
             else "no params.yaml beside the bag; pass --params"
         )
-    out = Path(args.out or args.default_out)
-    if (out / "replayed").exists():
-        ap.error(f"{out / 'replayed'} exists; choose another --out")
+    try:
+        out = rundir.output_dir(args.out, args.default_out, "replayed")
+    except ConfigError as exc:
+        ap.error(str(exc))
     (out / "logs").mkdir(parents=True, exist_ok=True)
     out = out.resolve()
     try:

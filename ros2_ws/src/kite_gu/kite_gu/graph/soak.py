@@ -21,7 +21,7 @@ from pathlib import Path
 
 from kite_gu.apps import soak_report
 from kite_gu.core.errors import ConfigError
-from kite_gu.graph import full_cycle
+from kite_gu.graph import full_cycle, rundir
 from kite_gu.graph.processes import Graph, Interrupted, interrupt_on_signals
 
 SAMPLE_EVERY_S = 5.0
@@ -72,10 +72,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cycles", type=int, default=20, help="power cycles (default 20)")
     ap.add_argument("--turbulence", type=float, default=0.1, help="intensity (default 0.1)")
     ap.add_argument("--seed", type=int, default=1, help="seed (default 1)")
-    ap.add_argument("--out", type=Path, help="output directory (default: out/soak)")
+    ap.add_argument(
+        "--out", type=Path, help="output directory (default: a new out/soak/YYYY_MM_DD-HH_MM_SS)"
+    )
     ap.add_argument("--default-out", default="out/soak", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    out = Path(args.out or args.default_out)
+    try:
+        out = rundir.output_dir(args.out, args.default_out, "bag")
+    except ConfigError as exc:
+        print(f"soak.sh: error: {exc}", file=sys.stderr)
+        return 2
     fc = full_cycle.parser()
     fargs = fc.parse_args(
         [
