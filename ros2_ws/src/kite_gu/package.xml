@@ -10,7 +10,12 @@
   <maintainer email="kite_gu@example.com">kite_gu maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- every module kite_gu imports outside the standard library (tests/apps/test_package.py
+       checks the list against the imports); keys from ros/rosdistro rosdep/python.yaml -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -19,7 +24,16 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- mcap (bag recovery, compare_runs) with its lz4 and zstandard: through mcap-ros2-support -->
+  <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- cvxpy: the robustness certificate only (kite_gu.apps.certify) -->
+  <exec_depend>python3-cvxpy-pip</exec_depend>
+  <!-- Dask distributed (the sweep runner of the envelope and the reproduction) has no rosdep
+       key: pip install distributed==2026.8.0 (requirements.txt) -->
 
   <test_depend>python3-pytest</test_depend>
 
