@@ -55,7 +55,7 @@ _INFS = (math.inf, -math.inf)
 
 class ControllerNode(KiteNode):
     def __init__(self) -> None:
-        super().__init__("controller_node", ("control",))
+        super().__init__("controller_node", itf.PARAM_SECTIONS["controller_node"])
         try:
             self.sup = ctl.Supervisor(self.params)
         except ConfigError as exc:

@@ -65,7 +65,7 @@ _DRUMS = codecs.DRUMS_READER
 
 class EstimatorNode(KiteNode):
     def __init__(self) -> None:
-        super().__init__("estimator_node", ("estimator",))
+        super().__init__("estimator_node", itf.PARAM_SECTIONS["estimator_node"])
         self.declare_lockstep()
         self.est = Estimator(self.params.estimator)
         self.phase = Phase.TRACTION

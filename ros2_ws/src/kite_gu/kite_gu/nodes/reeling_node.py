@@ -49,7 +49,7 @@ _DRUMS = codecs.DRUMS_READER
 
 class ReelingNode(KiteNode):
     def __init__(self) -> None:
-        super().__init__("reeling_node", ("control",))
+        super().__init__("reeling_node", itf.PARAM_SECTIONS["reeling_node"])
         self.declare_lockstep()
         self.reel = Reeling(self.params)
         self.phase = Phase.TRACTION

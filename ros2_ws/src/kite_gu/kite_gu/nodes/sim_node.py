@@ -85,17 +85,7 @@ from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
 from kite_gu.ros.vocab import ERROR, OK, WARN
 
-SECTIONS = (
-    "wing",
-    "tether",
-    "environment",
-    "actuator",
-    "main_drum",
-    "steering_drums",
-    "wind",
-    "sensors",
-    "sim",
-)
+SECTIONS = itf.PARAM_SECTIONS["sim_node"]
 #: Parameters that may change while the node runs; everything else is read at start.
 RUNTIME_PARAMS = ("lockstep_deadline", "realtime_factor", "duration", "viewer_rate")
 _POLL = 0.05  # [s] wall period of the start-up / deadline checks (at most)

@@ -104,6 +104,26 @@ SIM_STATE_NAMES = (
     "taut",  # 1.0 / 0.0
 )
 
+# ----------------------------------------------------------------------------- parameters
+#: the SystemParams sections each node declares as ROS parameters (``section.leaf`` names;
+#: the shipped ``config/kite_gu.params.yaml`` holds them at their defaults)
+PARAM_SECTIONS: dict[str, tuple[str, ...]] = {
+    "sim_node": (
+        "wing",
+        "tether",
+        "environment",
+        "actuator",
+        "main_drum",
+        "steering_drums",
+        "wind",
+        "sensors",
+        "sim",
+    ),
+    "estimator_node": ("estimator",),
+    "controller_node": ("control",),
+    "reeling_node": ("control",),
+}
+
 # ---------------------------------------------------------------------------------------- QoS
 #: Sensor streams and commands: reliable, deep enough that nothing is dropped in lockstep.
 STREAM_QOS = QoSProfile(
