@@ -57,6 +57,47 @@ def _send_step(pubs, t: float, phi: float, theta: float, length: float, speed: f
     pubs["wind"].publish(w)
 
 
+def test_a_best_effort_driver_drives_the_estimator_through_the_qos_overrides(ros):
+    """A hardware driver publishing with the sensor-data QoS (best effort) never matches the
+    estimator's reliable subscriptions; with the standard override parameters it does."""
+    from rclpy.qos import qos_profile_sensor_data
+
+    node, env = ros
+    got = []
+    node.create_subscription(JointState, itf.ESTIMATE, got.append, itf.STREAM_QOS)
+    pubs = {
+        "angles": node.create_publisher(JointState, itf.LINE_ANGLES, qos_profile_sensor_data),
+        "drums": node.create_publisher(JointState, itf.DRUMS, qos_profile_sensor_data),
+        "wind": node.create_publisher(Vector3Stamped, itf.WIND, qos_profile_sensor_data),
+    }
+    plain = NodeProcess("estimator_node", [], env)
+    try:
+        # the reliable subscriptions exist but never match the best-effort publishers
+        assert spin_until(node, lambda: node.count_subscribers(itf.DRUMS) > 0, 15.0)
+        spin_until(node, lambda: False, 1.0)
+        assert pubs["drums"].get_subscription_count() == 0
+    finally:
+        plain.stop()
+    assert spin_until(node, lambda: node.count_subscribers(itf.DRUMS) == 0, 15.0)
+    args = []
+    for topic in (itf.LINE_ANGLES, itf.DRUMS, itf.WIND):
+        args += ["-p", f"qos_overrides.{topic}.subscription.reliability:=best_effort"]
+    proc = NodeProcess("estimator_node", args, env)
+    try:
+        assert spin_until(node, lambda: pubs["drums"].get_subscription_count() > 0, 15.0)
+        assert _probe(node, lambda: _send_step(pubs, 0.0, 0.0, 0.5, 50.0, 1.0, 300.0), got)
+        got.clear()
+        for k in range(1, 21):
+            _send_step(pubs, 0.01 * k, 0.0, 0.5, 50.0, 1.0, 300.0)
+            spin_until(node, lambda k=k: len(got) >= k, 2.0)  # best effort: paced, not burst
+        assert len(got) >= 15, len(got)  # best effort may drop a few; most arrive
+        assert proc.poll() is None
+    finally:
+        proc.stop()
+        out = proc.output()
+    assert proc.returncode == 0, out
+
+
 def test_estimator_node_answers_each_stamp_and_refuses_malformed_input(ros):
     node, env = ros
     got = []

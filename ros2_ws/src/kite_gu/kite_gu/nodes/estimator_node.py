@@ -100,12 +100,26 @@ class EstimatorNode(KiteNode):
         )
 
     def _subscribe_inputs(self) -> None:
-        q = itf.STREAM_QOS
+        q, o = itf.STREAM_QOS, itf.SENSOR_QOS_OVERRIDES
         self.create_subscription(
-            JointState, itf.LINE_ANGLES, self.guarded(self._on_angles), q, raw=True
+            JointState,
+            itf.LINE_ANGLES,
+            self.guarded(self._on_angles),
+            q,
+            raw=True,
+            qos_overriding_options=o,
         )
-        self.create_subscription(JointState, itf.DRUMS, self.guarded(self._on_drums), q, raw=True)
-        self.create_subscription(Vector3Stamped, itf.WIND, self.guarded(self._on_wind), q)
+        self.create_subscription(
+            JointState,
+            itf.DRUMS,
+            self.guarded(self._on_drums),
+            q,
+            raw=True,
+            qos_overriding_options=o,
+        )
+        self.create_subscription(
+            Vector3Stamped, itf.WIND, self.guarded(self._on_wind), q, qos_overriding_options=o
+        )
 
     def on_params_changed(self, old, new) -> None:
         if new.estimator != old.estimator:

@@ -85,7 +85,12 @@ class ReelingNode(KiteNode):
 
     def _subscribe_inputs(self) -> None:
         self.create_subscription(
-            JointState, itf.DRUMS, self.guarded(self._on_drums), itf.STREAM_QOS, raw=True
+            JointState,
+            itf.DRUMS,
+            self.guarded(self._on_drums),
+            itf.STREAM_QOS,
+            raw=True,
+            qos_overriding_options=itf.SENSOR_QOS_OVERRIDES,
         )
 
     def on_params_changed(self, old, new) -> None:

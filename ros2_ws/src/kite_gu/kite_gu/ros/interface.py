@@ -18,6 +18,7 @@ from rclpy.qos import (
     QoSProfile,
     ReliabilityPolicy,
 )
+from rclpy.qos_overriding_options import QoSOverridingOptions
 from sensor_msgs.msg import JointState
 
 # ------------------------------------------------------------------------------------- topics
@@ -132,6 +133,12 @@ STREAM_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
+#: The ground unit's sensor subscriptions (estimator, reeling) take the standard QoS override
+#: parameters, so a hardware driver publishing best effort (the sensor-data QoS) can be met:
+#: ``-p qos_overrides./gu/line_angles.subscription.reliability:=best_effort`` (also
+#: ``history``, ``depth``; read at start). Without it a best-effort publisher never matches
+#: the reliable subscription (docs/interfaces.md).
+SENSOR_QOS_OVERRIDES = QoSOverridingOptions.with_default_policies()
 #: Latched state: the phase, published on every change.
 LATCHED_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
