@@ -178,6 +178,10 @@ case ":${AMENT_PREFIX_PATH:-}:" in
 esac
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# A ros2 command (the subset of kite_gu.ros2cli) unless a real one is installed.
+if ! command -v ros2 >/dev/null 2>&1; then
+  export PATH="$_kite_repo/scripts/bin:$PATH"
+fi
 case "$_kite_opts" in *u*) set -u ;; esac
 unset _kite_repo _kite_venv _kite_opts
 EOF
