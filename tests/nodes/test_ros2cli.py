@@ -86,6 +86,10 @@ def test_bag_info_run_and_unsupported_verbs(estimator):
     for verb in (("launch", "x"), ("topic", "pub", "/x"), ("service", "list")):
         r = ros2(estimator, *verb)
         assert r.returncode == 2 and "not part of the subset" in r.stderr
+    bag = str(ROOT / "bags" / "reference" / "bag")
+    play = ros2(estimator, "bag", "play", bag, "--rate", "0", "--topics", "/gu/wind")
+    assert play.returncode == 0, play.stderr[-2000:]
+    assert "end of bag: published /gu/wind: 639" in play.stderr  # through replay_node
     missing = ros2(estimator, "run", "kite_gu", "no_such_exe")
     assert missing.returncode == 1 and "No executable found" in missing.stderr
 
