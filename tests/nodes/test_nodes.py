@@ -57,6 +57,7 @@ def _send_step(pubs, t: float, phi: float, theta: float, length: float, speed: f
     pubs["wind"].publish(w)
 
 
+@pytest.mark.slow  # two node processes one after the other, about 15 s
 def test_a_best_effort_driver_drives_the_estimator_through_the_qos_overrides(ros):
     """A hardware driver publishing with the sensor-data QoS (best effort) never matches the
     estimator's reliable subscriptions; with the standard override parameters it does."""

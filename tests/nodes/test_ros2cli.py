@@ -10,7 +10,7 @@ import pytest
 import yaml
 from rosutil import NodeProcess
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.slow]  # end-to-end CLI runs, about 1 min
 
 ROOT = Path(__file__).resolve().parents[2]
 ROS2 = ROOT / "scripts" / "bin" / "ros2"
