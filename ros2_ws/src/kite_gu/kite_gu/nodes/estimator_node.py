@@ -40,7 +40,6 @@ import time
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
 
 from kite_gu.core.estimator import Estimate, Estimator
 from kite_gu.core.sensors import (
@@ -53,7 +52,6 @@ from kite_gu.core.sensors import (
 from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
-from kite_gu.ros.previous_step import PreviousStep
 from kite_gu.ros.vocab import OK, WARN, Phase
 
 #: stamps waiting for their partner before an incomplete one is estimated anyway
@@ -70,7 +68,7 @@ class EstimatorNode(KiteNode):
         self.est = Estimator(self.params.estimator)
         self.phase = Phase.TRACTION
         wait = self.params.estimator.controller_wait_wall if self.lockstep else 0.0
-        self.follow = PreviousStep(wait)
+        self.follow = self.follow_controller(wait, lambda: self._pending and self._drain())
         self._pending: dict[int, dict] = {}
         self._pending_wall: dict[int, float] = {}  # wall time the first sample of a stamp came
         self._dropped: set[str] = set()  # streams given up on until their next sample
@@ -85,14 +83,6 @@ class EstimatorNode(KiteNode):
         self.pub_wind = self.create_publisher(Vector3Stamped, itf.ESTIMATED_WIND, itf.STREAM_QOS)
         self._est_wires = fastmsg.WireCache(codecs.estimate_wire)
         self._wind_wire = codecs.vector_wire("gu")
-        self.create_subscription(String, itf.PHASE, self.guarded(self._on_phase), itf.LATCHED_QOS)
-        self.create_subscription(
-            JointState,
-            itf.CONTROLLER_STATE,
-            self.guarded(self._on_controller_state),
-            itf.STREAM_QOS,
-            raw=True,
-        )
         self.last: Estimate | None = None
         # in lockstep, the sensor inputs once the estimate reaches the controller
         self._start_timer = connect.when_connected(
@@ -138,24 +128,6 @@ class EstimatorNode(KiteNode):
         except Exception as exc:  # noqa: BLE001 - whatever the decoder refuses
             self._reject(topic, f"cannot decode: {exc!r}")
             return None
-
-    def _on_phase(self, msg: String) -> None:
-        phase = Phase.parse(msg.data)
-        if phase is None:
-            self.count("rejected_phases")
-            self.diag_message = f"rejected phase {msg.data!r}"
-            return
-        self.follow.latched(phase)
-
-    def _on_controller_state(self, data: bytes) -> None:
-        step = codecs.control_step(data)
-        if isinstance(step, str):
-            self.count("rejected_controller_states")
-            self.diag_message = f"rejected /controller/state: {step}"
-            return
-        self.follow.add(step)
-        if self._pending:
-            self._drain()
 
     def _on_wind(self, msg: Vector3Stamped) -> None:
         self._wind.append(codecs.anemometer_sample(msg))

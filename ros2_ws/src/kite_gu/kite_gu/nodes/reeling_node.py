@@ -35,13 +35,11 @@ import time
 
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
 
 from kite_gu.core.reeling import Reeling, ReelingOutput
 from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
-from kite_gu.ros.previous_step import PreviousStep
 from kite_gu.ros.vocab import OK, WARN, Phase
 
 _DRUMS = codecs.DRUMS_READER
@@ -59,15 +57,7 @@ class ReelingNode(KiteNode):
         self._cmd_wire = codecs.main_drum_cmd_wire(fastmsg.source_id(self.get_name()))
         self._state_wires = fastmsg.WireCache(codecs.reeling_state_wire)
         wait = self.params.control.reeling.controller_wait_wall if self.lockstep else 0.0
-        self.follow = PreviousStep(wait)
-        self.create_subscription(String, itf.PHASE, self.guarded(self._on_phase), itf.LATCHED_QOS)
-        self.create_subscription(
-            JointState,
-            itf.CONTROLLER_STATE,
-            self.guarded(self._on_controller_state),
-            itf.STREAM_QOS,
-            raw=True,
-        )
+        self.follow = self.follow_controller(wait, lambda: self._queue and self._drain())
         self.reel_in_scale = 1.0
         self.reel_in_speed = math.nan  # until the supervisor says: the requested speed
         self._last_ns = -1  # stamp of the last drums taken [ns]
@@ -98,24 +88,6 @@ class ReelingNode(KiteNode):
             last = self.reel.torque
             self.reel = Reeling(new)
             self.reel.torque = last  # keep slewing from the torque the drum has now
-
-    def _on_phase(self, msg: String) -> None:
-        phase = Phase.parse(msg.data)
-        if phase is None:
-            self.count("rejected_phases")
-            self.diag_message = f"rejected phase {msg.data!r}"
-            return
-        self.follow.latched(phase)
-
-    def _on_controller_state(self, data: bytes) -> None:
-        step = codecs.control_step(data)
-        if isinstance(step, str):
-            self.count("rejected_controller_states")
-            self.diag_message = f"rejected /controller/state: {step}"
-            return
-        self.follow.add(step)
-        if self._queue:
-            self._drain()
 
     def _on_drums(self, data: bytes) -> None:
         self.fed(itf.DRUMS)

@@ -168,6 +168,43 @@ class KiteNode(Node):
         self.lockstep = value
         return value
 
+    def follow_controller(self, wait_wall: float, on_step: Callable[[], None]):
+        """Subscribe the controller's stamped ``/controller/state`` and latched
+        ``/controller/phase`` into a :class:`~kite_gu.ros.previous_step.PreviousStep` (which the
+        node asks which controller step its step goes by); ``on_step()`` after each state taken
+        (a waiting step may go on). Malformed ones are refused and counted."""
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import String
+
+        from . import codecs
+        from .previous_step import PreviousStep
+        from .vocab import Phase
+
+        follow = PreviousStep(wait_wall)
+
+        def on_phase(msg: String) -> None:
+            phase = Phase.parse(msg.data)
+            if phase is None:
+                self.count("rejected_phases")
+                self.diag_message = f"rejected phase {msg.data!r}"
+                return
+            follow.latched(phase)
+
+        def on_state(data: bytes) -> None:
+            step = codecs.control_step(data)
+            if isinstance(step, str):
+                self.count("rejected_controller_states")
+                self.diag_message = f"rejected /controller/state: {step}"
+                return
+            follow.add(step)
+            on_step()
+
+        self.create_subscription(String, itf.PHASE, self.guarded(on_phase), itf.LATCHED_QOS)
+        self.create_subscription(
+            JointState, itf.CONTROLLER_STATE, self.guarded(on_state), itf.STREAM_QOS, raw=True
+        )
+        return follow
+
     def _fatal(self, text: str) -> int:
         self.get_logger().fatal(text)
         print(f"{self.get_name()}: error: {text}", file=sys.stderr)
