@@ -125,6 +125,27 @@ sys.exit(spin.run([P], timeout_sec=0.1))
     assert code != 0 and "Traceback" in out, out
 
 
+def test_an_error_with_the_shutdown_on_its_way_ends_cleanly():
+    """SIGINT while the executor converts a message: pybind11 reports the pending
+    KeyboardInterrupt as a RuntimeError before rclpy's signal thread has shut the context
+    down. Emulated: the callback fails with the context up and SIGTERM follows 0.2 s later
+    (rclpy's handler shuts the context down without running ``on_shutdown`` callbacks); the
+    process exits 0 (the error is the shutdown's)."""
+    body = """
+import os, signal, threading, time
+class P(N):
+    def __init__(self):
+        super().__init__("spin_late")
+    def tick(self):
+        kill = lambda: (time.sleep(0.2), os.kill(os.getpid(), signal.SIGTERM))
+        threading.Thread(target=kill).start()
+        raise RuntimeError("Unable to convert call argument '0' to Python object")
+sys.exit(spin.run([P], timeout_sec=0.1))
+"""
+    code, out = run_py(body, "spin_g")
+    assert code == 0, out
+
+
 def test_a_refused_node_ends_the_process_with_its_code():
     body = """
 def refuse():

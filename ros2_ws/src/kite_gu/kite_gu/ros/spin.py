@@ -16,6 +16,7 @@ from __future__ import annotations
 import os
 import sys
 import threading
+import time
 from collections.abc import Callable, Sequence
 
 import rclpy
@@ -32,6 +33,10 @@ def make_executor():
     return Executor()
 
 
+SHUTDOWN_GRACE = 2.0
+"""[s] wall time an error inside ``spin_once`` waits for a shutdown already on its way"""
+
+
 def spin(executor, stop: threading.Event, timeout_sec: float = 1.0) -> None:
     """``spin_once`` until the default context is shut down or ``stop`` is set; sets ``stop``
     on the way out (so a main thread waiting on it wakes)."""
@@ -42,13 +47,27 @@ def spin(executor, stop: threading.Event, timeout_sec: float = 1.0) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
-        # A callback that was publishing when SIGINT/SIGTERM shut the context down fails with
-        # "publisher's context is invalid": the shutdown wins, the process ends cleanly. Any
-        # other error (the context still up) is the callback's own.
-        if context.ok():
+        # An error that the shutdown caused: a callback publishing when SIGINT/SIGTERM shut
+        # the context down ("publisher's context is invalid"), or a message being converted
+        # when SIGINT arrived (the KeyboardInterrupt turns into pybind11's "Unable to convert
+        # call argument '0' to Python object" while rclpy's signal thread has not yet shut
+        # the context down). The shutdown wins, the process ends cleanly; an error with no
+        # shutdown following within SHUTDOWN_GRACE is the callback's own.
+        if not _shutdown_follows(context, stop, SHUTDOWN_GRACE):
             raise
     finally:
         stop.set()
+
+
+def _shutdown_follows(context, stop: threading.Event, grace: float) -> bool:
+    """Whether the context is shut down (or ``stop`` set) now or within ``grace`` [s] of wall
+    time. Polled: a shutdown by rclpy's signal handler runs no ``on_shutdown`` callback."""
+    end = time.monotonic() + grace
+    while context.ok() and not stop.is_set():
+        if time.monotonic() >= end:
+            return False
+        time.sleep(0.01)
+    return True
 
 
 def close(executor, nodes: Sequence[Node]) -> int:
