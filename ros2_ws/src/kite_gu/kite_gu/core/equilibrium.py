@@ -17,7 +17,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import root
 
 from . import model as m
 from .params import SystemParams
@@ -148,6 +147,8 @@ def border_equilibrium(
         thdd, phdd, _ = pb.accel(z[0], phi_w + s * z[1], delta)
         return [thdd, phdd * math.cos(z[0])]
 
+    from scipy.optimize import root  # here: scipy.optimize costs every node 0.4 s to import
+
     sol = root(resid, [theta0, dphi0], method="hybr", tol=1e-12)
     if not sol.success or not (0.0 < sol.x[0] < 0.5 * math.pi):
         raise NoEquilibrium(
@@ -181,6 +182,8 @@ def steering_for_elevation(
     # Reeling in moves the equilibrium upwind of the border: try guesses from downwind of it
     # to well past it. Several solutions can exist; prefer a loaded line, then an angle of
     # attack inside the aerodynamic table, then the one nearest the border (phi - phi_W = pi/2).
+    from scipy.optimize import root  # here: scipy.optimize costs every node 0.4 s to import
+
     a_lo, a_hi = params.wing.aero_alpha[0], params.wing.aero_alpha[-1]
     weight = params.wing.mass * params.environment.gravity
     best, best_key = None, None
