@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The whole test suite: set-up (idempotent), then ruff lint, ruff format check and pytest.
 #   scripts/test.sh            the whole suite (what CI runs, .ci/run)
-#   scripts/test.sh --quick    lint and everything but the graph flights (tests/graph/, marker
-#                              `graph`) and the slow end-to-end runs (marker `slow`): the edit
-#                              loop, under 3 minutes on 2 cores
+#   scripts/test.sh --quick    lint and everything but the graph flights and fault matrix
+#                              (tests/graph/, marker `graph`) on three pytest-xdist workers
+#                              (each with its own ROS domains, tests/rosutil.py): the edit loop,
+#                              under 3 minutes on 2 cores
 # Other arguments go to pytest, e.g. `scripts/test.sh -m "not slow" -k core`.
 set -euo pipefail
 
@@ -21,7 +22,7 @@ cd "$REPO"
 quick=()
 if [[ "${1:-}" == "--quick" ]]; then
   shift
-  quick=(-m "not graph and not slow")
+  quick=(-m "not graph" -n 3 --dist loadfile)
 fi
 failed=()
 

@@ -4,11 +4,12 @@ The tests are grouped by unit: ``core/`` (the ROS-free core), ``apps/`` (the in-
 analysis, reproduction, envelope, scenario options, docs), ``nodes/`` (single node processes and
 the ROS glue) and ``graph/`` (the node graph flown: full cycles, faults, replays, the network
 split, the launcher). Everything under ``graph/`` that flies the graph carries the ``graph``
-marker, which ``scripts/test.sh --quick`` leaves out (with the ``slow`` ones). ``rosutil``
-(next to this file) is the one harness for tests that start node processes; ``ros_env``
-below is their isolation.
+marker, which ``scripts/test.sh --quick`` leaves out (it runs the rest on three workers).
+``rosutil`` (next to this file) is the one harness for tests that start node processes;
+``ros_env`` below is their isolation.
 """
 
+import os
 import sys
 from pathlib import Path
 
@@ -26,6 +27,12 @@ def pytest_configure(config: pytest.Config) -> None:
             "or run scripts/setup.sh once and `source env.sh` in this shell first.",
             returncode=pytest.ExitCode.USAGE_ERROR,
         )
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        # a worker of `pytest -n N`: the runs that take the domain from the environment (the
+        # graph flights) get one of this worker's own, not the one all workers inherited
+        from rosutil import new_domain
+
+        os.environ["ROS_DOMAIN_ID"] = str(new_domain())
 
 
 @pytest.fixture()

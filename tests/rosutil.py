@@ -36,16 +36,29 @@ DOMAINS = 100
 """ids 1..100 (Fast DDS on this machine: ports for up to 232, ROS recommends <= 101)"""
 
 _next = itertools.count()
-_BASE = os.getpid()
+_RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID")
+"""set in the workers of one ``pytest -n N`` run (pytest-xdist), the same in all of them"""
+if _RUN:
+    _WORKERS = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    _WORKER = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw"))
+    _BASE = int(_RUN[:8], 16)
+else:
+    _WORKERS, _WORKER, _BASE = 1, 0, os.getpid() * 37
 
 
 def new_domain() -> int:
     """A domain id not handed out before in this pytest process (parallel pytest processes
-    start at different offsets); after :data:`DOMAINS` ids it raises, rather than reuse one."""
+    start at different offsets); after :data:`DOMAINS` ids it raises, rather than reuse one.
+
+    The workers of one ``pytest -n N`` run share the ids out: worker ``i`` takes every N-th
+    one from offset ``i``, so no two workers ever hand out the same id."""
     k = next(_next)
-    if k >= DOMAINS:
-        raise RuntimeError(f"more than {DOMAINS} domains in one pytest process")
-    return 1 + (_BASE * 37 + k) % DOMAINS
+    if k >= DOMAINS // _WORKERS:
+        raise RuntimeError(
+            f"more than {DOMAINS // _WORKERS} domains in one pytest process "
+            f"({_WORKERS} worker(s) share {DOMAINS})"
+        )
+    return 1 + (_BASE + _WORKER + k * _WORKERS) % DOMAINS
 
 
 def isolated_env(domain: int) -> dict[str, str]:

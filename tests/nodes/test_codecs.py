@@ -57,6 +57,9 @@ def test_a_well_formed_command_is_read_with_its_stamp_value_and_source():
         (b"\x00\x01\x00\x00" + struct.pack("<iI", 0, 5), "cannot decode"),
         (b"", "cannot decode"),
     ],
+    # the ids name the case, not the bytes (serialized padding is not initialized, so ids from
+    # the bytes differ between processes, and pytest -n N refuses differing collections)
+    ids=["names", "empty", "two", "nan", "inf", "truncated", "no-bytes"],
 )
 def test_a_malformed_command_is_refused_with_the_reason(data, why):
     got = codecs.decode_command(data, itf.STEERING_NAMES, 0)
