@@ -26,6 +26,7 @@ KEYS = {
     "nav_msgs": "nav_msgs",
     "diagnostic_msgs": "diagnostic_msgs",
     "rosgraph_msgs": "rosgraph_msgs",
+    "visualization_msgs": "visualization_msgs",
     "numpy": "python3-numpy",
     "scipy": "python3-scipy",
     "numba": "python3-numba",
@@ -38,6 +39,7 @@ KEYS = {
     "backports": "mcap-ros2-support",  # backports.zstd, tried before zstandard
     "cvxpy": "python3-cvxpy-pip",
     "distributed": None,  # no rosdep key: requirements.txt, named in package.xml
+    "foxglove": None,  # foxglove-sdk: the same
     "compression": None,  # compression.zstd: the standard library from Python 3.14
 }
 
@@ -62,7 +64,7 @@ def test_every_imported_module_has_its_run_dependency_in_package_xml():
     declared = set(re.findall(r"<exec_depend>([^<]+)</exec_depend>", xml))
     missing = {KEYS[n] for n in imported if KEYS[n] is not None} - declared
     assert not missing, f"package.xml lacks <exec_depend> {sorted(missing)}"
-    assert "distributed" in xml  # the pip-only one is named there
+    assert "distributed" in xml and "foxglove-sdk" in xml  # the pip-only ones are named there
 
 
 def _console_scripts() -> dict[str, str]:

@@ -40,7 +40,8 @@ CYCLES = {"elevation": 2, "velocity-angle": 1}
 @pytest.fixture(scope="module", params=list(CYCLES))
 def flown(request, tmp_path_factory):
     out = tmp_path_factory.mktemp(request.param.replace("-", "_"))
-    proc = _run(out, "--retraction", request.param, "--cycles", str(CYCLES[request.param]), *SHORT)
+    cycles = str(CYCLES[request.param])
+    proc = _run(out, "--retraction", request.param, "--cycles", cycles, "--viz", *SHORT)
     return request.param, out, proc
 
 
@@ -81,6 +82,7 @@ def test_bag_holds_every_documented_topic(flown):
         itf.SIM_STATE: "sensor_msgs/msg/JointState",
         itf.DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
         "/rosout": "rcl_interfaces/msg/Log",
+        itf.VIZ_MARKERS: "visualization_msgs/msg/MarkerArray",  # --viz
     }
     names = {
         itf.LINE_ANGLES: itf.LINE_ANGLE_NAMES,
@@ -114,6 +116,30 @@ def test_bag_holds_every_documented_topic(flown):
         assert abs(counts[topic] - n) <= 2, (topic, counts[topic], n)
     assert math.isclose(counts[itf.WIND], n / 10, rel_tol=0.01, abs_tol=2)
     assert phases == ["traction", "transition", "retraction"] * CYCLES[name] + ["done"], phases
+    # the live view: viz_node at its default 10 arrays per second of the estimates' stamps
+    assert math.isclose(counts[itf.VIZ_MARKERS], counts[itf.ESTIMATE] / 10, abs_tol=2)
+
+
+def test_the_markers_open_in_the_mcap_library(flown):
+    """The bag's /viz/markers read by the mcap library's own ROS 2 decoder (what other tools
+    use): every array in frame gu, with the view's markers, the tether ending at the wing."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    _, out, _ = flown
+    (path,) = (out / "bag").glob("*.mcap")
+    n = 0
+    with path.open("rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for _, _, _, arr in reader.iter_decoded_messages(topics=[itf.VIZ_MARKERS]):
+            n += 1
+            by_ns = {m.ns: m for m in arr.markers}
+            assert {m.header.frame_id for m in arr.markers} == {"gu"}
+            assert {"tether", "wing", "wind", "window_border", "phase"} <= set(by_ns)
+            wing, end = by_ns["wing"].pose.position, by_ns["tether"].points[-1]
+            assert (end.x, end.y, end.z) == pytest.approx((wing.x, wing.y, wing.z))
+            assert wing.z > 0.0  # the wing flies above the ground unit
+    assert n > 100
 
 
 def test_bad_options_are_refused(tmp_path):

@@ -37,10 +37,12 @@ def _tables(name: str) -> tuple[set[str], set[str]]:
 
 def test_the_tables_are_what_the_nodes_create(tmp_path, ros_env):
     nodes = ("recorder_node", "estimator_node", "controller_node", "reeling_node", "sim_node")
+    nodes += ("viz_node",)
     with Graph(tmp_path / "logs", env=ros_env) as g, Observer("topology_test") as obs:
         g.start_node("recorder_node", ["-p", f"output:={tmp_path / 'bag'}"])
         for n in nodes[1:4]:
             g.start_node(n, list(topology.LOCKSTEP_ARGS[n]))
+        g.start_node("viz_node")
         g.start_node("sim_node", ["-p", "sim.startup_subscribers:=3"])
         obs.wait_connected(nodes, timeout=60.0)
         # until every node's endpoints are seen (the recorder subscribes a topic once it sees
@@ -75,3 +77,9 @@ def test_links_count_both_sides():
     assert only == {"/gu/steering_cmd": (1, 1)}
     with pytest.raises(KeyError):
         topology.links(["no_such_node"])
+
+
+def test_the_view_reads_no_truth():
+    """viz_node draws from the ground unit's topics only, never the simulator's /sim/*."""
+    assert topology.SUBSCRIBES["viz_node"]
+    assert not [t for t in topology.SUBSCRIBES["viz_node"] if t.startswith("/sim/")]

@@ -293,3 +293,64 @@ def test_bad_parameters_are_refused_at_start(ros, name, arg, field):
     out = proc.output()
     assert proc.returncode == 2, out
     assert field in out
+
+
+def test_viz_node_draws_what_the_ground_unit_knows_in_frame_gu(ros):
+    """viz_node takes the estimate, the controller's state and phase and publishes marker
+    arrays in frame ``gu`` at its rate of stamp time: the tether ends at the estimated wing
+    position, the target sits where the controller's state puts it, the phase is the text."""
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    from kite_gu.core.frames import wing_position
+
+    node, env = ros
+    got: list[MarkerArray] = []
+    node.create_subscription(MarkerArray, itf.VIZ_MARKERS, got.append, itf.VIZ_QOS)
+    est = node.create_publisher(JointState, itf.ESTIMATE, itf.STREAM_QOS)
+    state = node.create_publisher(JointState, itf.CONTROLLER_STATE, itf.STREAM_QOS)
+    phase = node.create_publisher(String, itf.PHASE, itf.LATCHED_QOS)
+    ctl = {n: math.nan for n in itf.CONTROLLER_NAMES}
+    ctl.update(target_azimuth=0.3, target_elevation=0.45, theta_ref=0.4, cycle=1.0, side=1.0)
+    ctl_msg = itf.joint_state(0.0, itf.CONTROLLER_NAMES, [ctl[n] for n in itf.CONTROLLER_NAMES])
+    proc = NodeProcess("viz_node", ["-p", "rate:=10.0"], env)
+    try:
+        for pub in (est, state, phase):
+            assert spin_until(node, lambda p=pub: p.get_subscription_count() > 0, 15.0)
+        phase.publish(String(data="traction"))
+        state.publish(ctl_msg)
+        # matched both ways: probe with stamp 0 until an array comes back
+        assert _probe(node, lambda: est.publish(_estimate_msg(0.0)), got)
+        got.clear()
+        for k in range(1, 101):  # 1 s of estimates at 100 Hz: arrays at 0.1 s of stamps
+            est.publish(_estimate_msg(0.01 * k, elevation=0.6, length=80.0))
+        assert spin_until(node, lambda: len(got) >= 10, 10.0), len(got)
+        spin_until(node, lambda: False, 0.5)
+        stamps = [itf.from_time(a.markers[0].header.stamp) for a in got]
+        assert stamps == pytest.approx([0.1 * k for k in range(1, 11)], abs=1e-6)
+        last = {m.ns: m for m in got[-1].markers}
+        assert {m.header.frame_id for m in last.values()} == {"gu"}
+        assert set(last) == {
+            "tether", "wing", "heading", "wind", "window_border", "phase", "target", "theta_ref"
+        }  # fmt: skip
+        wing = wing_position(0.6, 0.0, 80.0)
+        end = last["tether"].points[-1]
+        assert [end.x, end.y, end.z] == pytest.approx(list(wing))
+        t = last["target"].pose.position
+        assert [t.x, t.y, t.z] == pytest.approx(list(wing_position(0.45, 0.3, 80.0)))
+        assert last["phase"].text == "traction  cycle 2"
+        assert last["theta_ref"].action == Marker.DELETE  # drawn in the retraction only
+        assert proc.poll() is None
+    finally:
+        proc.stop()
+        out = proc.output()
+    assert proc.returncode == 0, out
+
+
+def test_viz_node_refuses_a_bad_rate(ros):
+    _, env = ros
+    proc = NodeProcess("viz_node", ["-p", "rate:=0.0"], env)
+    try:
+        assert proc.wait(timeout=30.0) == 2
+    finally:
+        proc.kill()
+    assert "rate must be > 0" in proc.output(), proc.output()

@@ -22,6 +22,7 @@
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
@@ -34,6 +35,8 @@
   <exec_depend>python3-cvxpy-pip</exec_depend>
   <!-- Dask distributed (the sweep runner of the envelope and the reproduction) has no rosdep
        key: pip install distributed==2026.8.0 (requirements.txt) -->
+  <!-- The Foxglove Python SDK (foxglove_bridge) has none either: pip install
+       foxglove-sdk==0.30.3 (requirements.txt) -->
 
   <test_depend>python3-pytest</test_depend>
 

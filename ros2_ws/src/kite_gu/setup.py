@@ -33,6 +33,8 @@ setup(
             "reeling_node = kite_gu.nodes.reeling_node:main",
             "recorder_node = kite_gu.nodes.recorder_node:main",
             "replay_node = kite_gu.nodes.replay_node:main",
+            "viz_node = kite_gu.nodes.viz_node:main",
+            "foxglove_bridge = kite_gu.nodes.foxglove_bridge:main",
             "bag_metrics = kite_gu.apps.bag_metrics:main",
             "analyze = kite_gu.apps.analyze:main",
             "envelope = kite_gu.apps.envelope:main",

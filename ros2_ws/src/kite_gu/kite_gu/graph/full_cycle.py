@@ -38,6 +38,7 @@ from kite_gu.graph.processes import (
     join,
     python_command,
 )
+from kite_gu.ros import interface as itf
 
 CONNECT_TIMEOUT_S = 60.0
 CONTROL_NODES = ("estimator_node", "controller_node", "reeling_node")
@@ -109,6 +110,12 @@ def parser() -> argparse.ArgumentParser:
         "benchmark of the control graph alone, a smoke run)",
     )
     g.add_argument(
+        "--viz",
+        action="store_true",
+        help="also run viz_node: the live 3D view as visualization_msgs/MarkerArray on "
+        f"{itf.VIZ_MARKERS} (frame gu), recorded with the rest",
+    )
+    g.add_argument(
         "--max-sim-time",
         type=_positive_seconds,
         metavar="S",
@@ -167,6 +174,8 @@ class Options:
     max_sim_time: float | None = None
     connect_timeout: float = CONNECT_TIMEOUT_S
     record: bool = True
+    viz: bool = False
+    """also run viz_node (the live view's markers)"""
 
 
 @dataclass
@@ -210,7 +219,11 @@ def start_nodes(g: Graph, out: Path, opts: Options) -> list[str]:
     else:
         for n in CONTROL_NODES:
             g.start_node(n, ["-p", config, *topology.LOCKSTEP_ARGS[n]])
-    return ["recorder_node", *CONTROL_NODES] if opts.record else list(CONTROL_NODES)
+    started = ["recorder_node", *CONTROL_NODES] if opts.record else list(CONTROL_NODES)
+    if opts.viz:
+        g.start_node("viz_node")
+        started.append("viz_node")
+    return started
 
 
 def run(
@@ -294,7 +307,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{ap.prog}: error: {exc}", file=sys.stderr)
         return 2
     out = write_run(sc, out)
-    opts = Options(args.compression, args.compose, args.max_sim_time, record=not args.no_record)
+    opts = Options(
+        args.compression, args.compose, args.max_sim_time, record=not args.no_record, viz=args.viz
+    )
     try:
         with interrupt_on_signals():
             res = run(sc, out, opts)

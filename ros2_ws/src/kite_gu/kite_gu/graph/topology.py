@@ -36,6 +36,7 @@ PUBLISHES: dict[str, tuple[str, ...]] = {
     ),
     "reeling_node": (itf.MAIN_DRUM_CMD, itf.REELING_STATE, itf.DIAGNOSTICS),
     "recorder_node": (itf.DIAGNOSTICS,),
+    "viz_node": (itf.VIZ_MARKERS, itf.DIAGNOSTICS),
 }
 """node -> the topics it publishes"""
 
@@ -44,6 +45,7 @@ SUBSCRIBES: dict[str, tuple[str, ...]] = {
     "estimator_node": (itf.LINE_ANGLES, itf.DRUMS, itf.WIND, itf.PHASE, itf.CONTROLLER_STATE),
     "controller_node": (itf.ESTIMATE,),
     "reeling_node": (itf.DRUMS, itf.PHASE, itf.CONTROLLER_STATE),
+    "viz_node": (itf.ESTIMATE, itf.CONTROLLER_STATE, itf.PHASE),
     "recorder_node": tuple(sorted({t for n, ts in PUBLISHES.items() for t in ts})),
 }
 """node -> the topics it subscribes (the recorder: everything the graph publishes)"""

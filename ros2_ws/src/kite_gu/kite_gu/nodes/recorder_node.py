@@ -51,11 +51,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from kite_gu import bag as kbag
 from kite_gu.ros import interface as itf
 from kite_gu.ros.codecs import clock_ns
+from kite_gu.ros.interface import matching_qos
 from kite_gu.ros.node_base import KiteNode, declare, read_only_guard, run_node
 from kite_gu.ros.vocab import topic_key
 
@@ -93,21 +94,6 @@ def _bag_qos(q) -> Any:
         enum(QosLiveliness, q.liveliness, QosLiveliness.UNKNOWN),
         t(q.liveliness_lease_duration),
         bool(q.avoid_ros_namespace_conventions),
-    )
-
-
-def matching_qos(infos, depth: int) -> QoSProfile:
-    """The subscription QoS that matches every publisher in ``infos`` (TopicEndpointInfo)."""
-    profiles = [i.qos_profile for i in infos]
-    reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in profiles)
-    latched = bool(profiles) and all(
-        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles
-    )
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
 
 

@@ -40,6 +40,7 @@ REELING_STATE = "/reeling/state"
 SIM_ODOM = "/sim/kite_odom"
 SIM_WIND = "/sim/wind"
 SIM_STATE = "/sim/state"
+VIZ_MARKERS = "/viz/markers"
 DIAGNOSTICS = "/diagnostics"
 
 LINE_ANGLE_NAMES = ("azimuth", "elevation")
@@ -146,6 +147,14 @@ LATCHED_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
+#: The live view's markers: reliable, the newest arrays kept for a viewer that joins late.
+VIZ_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
 #: /clock as rclpy's time source subscribes to it.
 CLOCK_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
@@ -153,6 +162,23 @@ CLOCK_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
+
+
+def matching_qos(infos, depth: int) -> QoSProfile:
+    """The subscription QoS that matches every publisher in ``infos`` (TopicEndpointInfo), for
+    a node that takes any topic (the recorder, the Foxglove bridge): reliable only if all are,
+    transient local only if all are, KEEP_LAST ``depth``."""
+    profiles = [i.qos_profile for i in infos]
+    reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in profiles)
+    latched = bool(profiles) and all(
+        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles
+    )
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
 
 
 # ------------------------------------------------------------------------------- conversions
