@@ -18,10 +18,13 @@ never a sleep.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import itertools
+import json
 import os
 import signal
+import struct
 import subprocess
 import tempfile
 from collections.abc import Callable, Iterator
@@ -193,3 +196,55 @@ def spin_until(node: Node, cond: Callable[[], bool], timeout: float) -> bool:
         if cond():
             return True
     return cond()
+
+
+# ------------------------------------------------------------------- the Foxglove protocol
+SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]
+"""the protocol's WebSocket subprotocol: the SDK's server speaks ``foxglove.sdk.v1`` (the
+Foxglove WebSocket protocol under its current name)"""
+MESSAGE_DATA = 0x01  # server binary opcode: subscription id u32, log time u64, payload
+
+
+def bridge_port(output: Callable[[], str], timeout: float = 30.0) -> int:
+    """The port foxglove_bridge serves on, from its log (``output()``: the text so far)."""
+    import re
+    import time
+
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        m = re.search(r"ws://127\.0\.0\.1:(\d+)", output())
+        if m:
+            return int(m.group(1))
+        time.sleep(0.1)
+    raise AssertionError(f"the bridge did not say its port:\n{output()}")
+
+
+async def foxglove_subscribe(port: int, topic: str, timeout: float = 30.0):
+    """A client of the Foxglove WebSocket protocol on 127.0.0.1:``port``: connect, wait for
+    ``topic`` to be advertised, subscribe to it, and return (the serverInfo message, every
+    advertised channel by id, the topic's channel, the CDR payload of the first message)."""
+    import websockets
+
+    async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS) as ws:
+        assert ws.subprotocol in SUBPROTOCOLS
+        channels: dict[int, dict] = {}
+        info = None
+        async with asyncio.timeout(timeout):
+            while True:
+                frame = await ws.recv()
+                if isinstance(frame, str):
+                    msg = json.loads(frame)
+                    if msg["op"] == "serverInfo":
+                        info = msg
+                    elif msg["op"] == "advertise":
+                        channels.update({c["id"]: c for c in msg["channels"]})
+                        mine = [c for c in channels.values() if c["topic"] == topic]
+                        if mine:
+                            ch = mine[0]
+                            sub = {"id": 7, "channelId": ch["id"]}
+                            await ws.send(json.dumps({"op": "subscribe", "subscriptions": [sub]}))
+                    continue
+                if frame[0] == MESSAGE_DATA:
+                    sub_id, _log_time = struct.unpack_from("<IQ", frame, 1)
+                    assert sub_id == 7
+                    return info, channels, ch, bytes(frame[13:])

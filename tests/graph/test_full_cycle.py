@@ -152,6 +152,47 @@ def test_bad_options_are_refused(tmp_path):
     assert proc.returncode == 2 and "min_length" in proc.stderr
     proc = _run(tmp_path / "w", "--compression", "lz5", timeout=120)
     assert proc.returncode == 2 and "--compression" in proc.stderr
+    proc = _run(tmp_path / "v", "--foxglove", "--foxglove-port", "70000", timeout=120)
+    assert proc.returncode == 2 and "--foxglove-port" in proc.stderr
+
+
+def test_realtime_foxglove_serves_the_flying_graph(tmp_path):
+    """--realtime --foxglove: a Foxglove protocol client connects to the bridge while the
+    graph flies in real time and decodes a /gu/line_angles sample of the sim and a
+    /viz/markers array of viz_node (frame gu, the tether ending above the ground)."""
+    import asyncio
+
+    from rclpy.serialization import deserialize_message
+    from rosutil import bridge_port, foxglove_subscribe
+    from sensor_msgs.msg import JointState
+    from visualization_msgs.msg import MarkerArray
+
+    out = tmp_path / "fox"
+    args = ["--realtime", "--foxglove", "--foxglove-port", "0", "--no-record"]
+    args += ["--cycles", "1", "--max-sim-time", "20"]
+    proc = subprocess.Popen(
+        ["bash", str(SCRIPT), "--out", str(out), *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    log = out / "logs" / "foxglove_bridge.log"
+    try:
+        port = bridge_port(lambda: log.read_text() if log.exists() else "", timeout=120.0)
+        _, channels, ch, data = asyncio.run(foxglove_subscribe(port, itf.LINE_ANGLES, 60.0))
+        assert ch["schemaName"] == "sensor_msgs/msg/JointState" and ch["encoding"] == "cdr"
+        angles = deserialize_message(data, JointState)
+        assert tuple(angles.name) == itf.LINE_ANGLE_NAMES
+        assert 0.0 < angles.position[1] < math.pi / 2  # the elevation of a flying wing
+        _, _, ch, data = asyncio.run(foxglove_subscribe(port, itf.VIZ_MARKERS, 60.0))
+        assert ch["schemaName"] == "visualization_msgs/msg/MarkerArray"
+        arr = deserialize_message(data, MarkerArray)
+        tether = next(m for m in arr.markers if m.ns == "tether")
+        assert tether.header.frame_id == "gu" and tether.points[-1].z > 0.0
+        assert {c["topic"] for c in channels.values()} >= {itf.ESTIMATE, itf.CONTROLLER_STATE}
+    finally:
+        text, _ = proc.communicate(timeout=300)
+    assert "sim-time limit 20.0 s reached" in text, text[-3000:]
 
 
 def test_no_record_flies_the_control_graph_alone(tmp_path):

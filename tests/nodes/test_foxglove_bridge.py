@@ -5,68 +5,18 @@ CDR bytes it receives into the message that was published."""
 from __future__ import annotations
 
 import asyncio
-import json
-import re
-import struct
 import threading
 
 import pytest
 import rclpy
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
-from rosutil import NodeProcess, spin_until
+from rosutil import NodeProcess, bridge_port, foxglove_subscribe, spin_until
 from sensor_msgs.msg import JointState
 
 from kite_gu.ros import interface as itf
 
 pytestmark = pytest.mark.integration
-
-SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]
-"""the protocol's WebSocket subprotocol: the SDK's server speaks ``foxglove.sdk.v1`` (the
-Foxglove WebSocket protocol under its current name)"""
-MESSAGE_DATA = 0x01  # server binary opcode: subscription id u32, log time u64, payload
-
-
-def _port(proc: NodeProcess, timeout: float = 30.0) -> int:
-    import time
-
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        m = re.search(r"ws://127\.0\.0\.1:(\d+)", proc.output())
-        if m:
-            return int(m.group(1))
-        assert proc.poll() is None, proc.output()
-        time.sleep(0.1)
-    raise AssertionError(f"the bridge did not say its port:\n{proc.output()}")
-
-
-async def _client(port: int, topic: str, timeout: float = 30.0):
-    """Connect, wait for ``topic`` to be advertised, subscribe, return (channel, payload)."""
-    import websockets
-
-    async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS) as ws:
-        assert ws.subprotocol in SUBPROTOCOLS
-        channels: dict[int, dict] = {}
-        info = None
-        async with asyncio.timeout(timeout):
-            while True:
-                frame = await ws.recv()
-                if isinstance(frame, str):
-                    msg = json.loads(frame)
-                    if msg["op"] == "serverInfo":
-                        info = msg
-                    elif msg["op"] == "advertise":
-                        channels.update({c["id"]: c for c in msg["channels"]})
-                        mine = [c for c in channels.values() if c["topic"] == topic]
-                        if mine:
-                            ch = mine[0]
-                            sub = {"id": 7, "channelId": ch["id"]}
-                            await ws.send(json.dumps({"op": "subscribe", "subscriptions": [sub]}))
-                    continue
-                if frame[0] == MESSAGE_DATA:
-                    sub_id, _log_time = struct.unpack_from("<IQ", frame, 1)
-                    assert sub_id == 7
-                    return info, channels, ch, bytes(frame[13:])
 
 
 def test_a_websocket_client_sees_the_topics_and_decodes_a_sample(ros_env):
@@ -76,7 +26,7 @@ def test_a_websocket_client_sees_the_topics_and_decodes_a_sample(ros_env):
     stop = threading.Event()
     proc = NodeProcess("foxglove_bridge", ["-p", "port:=0", "-p", "discovery_period:=0.1"], ros_env)
     try:
-        port = _port(proc)
+        port = bridge_port(proc.output)
         assert spin_until(node, lambda: pub.get_subscription_count() > 0, 30.0)
 
         def publish():
@@ -88,7 +38,7 @@ def test_a_websocket_client_sees_the_topics_and_decodes_a_sample(ros_env):
 
         t = threading.Thread(target=publish, daemon=True)
         t.start()
-        info, channels, ch, payload = asyncio.run(_client(port, itf.LINE_ANGLES))
+        info, channels, ch, payload = asyncio.run(foxglove_subscribe(port, itf.LINE_ANGLES))
         stop.set()
         t.join()
         assert info["name"] == "kite_gu"

@@ -11,7 +11,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
-        ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/config", glob("config/*.yaml") + glob("config/*.json")),
         ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
     ],
     install_requires=["setuptools"],
@@ -35,6 +35,7 @@ setup(
             "replay_node = kite_gu.nodes.replay_node:main",
             "viz_node = kite_gu.nodes.viz_node:main",
             "foxglove_bridge = kite_gu.nodes.foxglove_bridge:main",
+            "foxglove_layout = kite_gu.apps.foxglove_layout:main",
             "bag_metrics = kite_gu.apps.bag_metrics:main",
             "analyze = kite_gu.apps.analyze:main",
             "envelope = kite_gu.apps.envelope:main",

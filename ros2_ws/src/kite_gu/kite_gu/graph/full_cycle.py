@@ -116,6 +116,20 @@ def parser() -> argparse.ArgumentParser:
         f"{itf.VIZ_MARKERS} (frame gu), recorded with the rest",
     )
     g.add_argument(
+        "--foxglove",
+        action="store_true",
+        help="also serve the graph live to the Foxglove app: viz_node (as --viz) and "
+        "foxglove_bridge on ws://127.0.0.1:PORT (layout: config/foxglove_layout.json); "
+        "with --realtime the view runs at the wing's own pace",
+    )
+    g.add_argument(
+        "--foxglove-port",
+        type=int,
+        default=8765,
+        metavar="PORT",
+        help="the bridge's port (default 8765; 0: any free port, printed in its log)",
+    )
+    g.add_argument(
         "--max-sim-time",
         type=_positive_seconds,
         metavar="S",
@@ -141,6 +155,8 @@ def resolve(args: argparse.Namespace) -> tuple[scenario.Scenario, Path]:
             "control.supervisor.cycles = 0 (fly on forever) cannot be run by full_cycle.sh, "
             "which ends when the cycles are done: give --cycles N (N >= 1)"
         )
+    if not 0 <= args.foxglove_port <= 65535:
+        raise ConfigError(f"--foxglove-port: expected a TCP port 0-65535, got {args.foxglove_port}")
     if args.compose and sc.process_faults:
         raise ConfigError(
             f"--compose: process faults ({sc.process_faults[0].text()}) need the nodes as "
@@ -176,6 +192,8 @@ class Options:
     record: bool = True
     viz: bool = False
     """also run viz_node (the live view's markers)"""
+    foxglove_port: int | None = None
+    """also run foxglove_bridge on this port (and viz_node)"""
 
 
 @dataclass
@@ -220,9 +238,12 @@ def start_nodes(g: Graph, out: Path, opts: Options) -> list[str]:
         for n in CONTROL_NODES:
             g.start_node(n, ["-p", config, *topology.LOCKSTEP_ARGS[n]])
     started = ["recorder_node", *CONTROL_NODES] if opts.record else list(CONTROL_NODES)
-    if opts.viz:
+    if opts.viz or opts.foxglove_port is not None:
         g.start_node("viz_node")
         started.append("viz_node")
+    if opts.foxglove_port is not None:
+        g.start_node("foxglove_bridge", ["-p", f"port:={opts.foxglove_port}"])
+        started.append("foxglove_bridge")
     return started
 
 
@@ -256,6 +277,12 @@ def run(
             g.close()
             say(f"the nodes did not come up ({exc}); see {out / 'logs'}/")
             return Result(out, 6, None, 0.0, g.exited())
+        if opts.foxglove_port is not None:
+            say(
+                f"Foxglove: connect to ws://127.0.0.1:{opts.foxglove_port} (the bridge's log "
+                "names the port when 0 was asked), layout share/kite_gu/config/"
+                "foxglove_layout.json"
+            )
         # sim_node waits for the command publishers and for the subscribers of its streams
         # (estimator, reeling, recorder) before the first step, so nothing is lost at the start
         # (without the recorder: nothing to wait for beyond its inputs' subscribers)
@@ -308,7 +335,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out = write_run(sc, out)
     opts = Options(
-        args.compression, args.compose, args.max_sim_time, record=not args.no_record, viz=args.viz
+        args.compression,
+        args.compose,
+        args.max_sim_time,
+        record=not args.no_record,
+        viz=args.viz,
+        foxglove_port=args.foxglove_port if args.foxglove else None,
     )
     try:
         with interrupt_on_signals():

@@ -37,6 +37,7 @@ PUBLISHES: dict[str, tuple[str, ...]] = {
     "reeling_node": (itf.MAIN_DRUM_CMD, itf.REELING_STATE, itf.DIAGNOSTICS),
     "recorder_node": (itf.DIAGNOSTICS,),
     "viz_node": (itf.VIZ_MARKERS, itf.DIAGNOSTICS),
+    "foxglove_bridge": (itf.DIAGNOSTICS,),
 }
 """node -> the topics it publishes"""
 
@@ -48,7 +49,9 @@ SUBSCRIBES: dict[str, tuple[str, ...]] = {
     "viz_node": (itf.ESTIMATE, itf.CONTROLLER_STATE, itf.PHASE),
     "recorder_node": tuple(sorted({t for n, ts in PUBLISHES.items() for t in ts})),
 }
-"""node -> the topics it subscribes (the recorder: everything the graph publishes)"""
+SUBSCRIBES["foxglove_bridge"] = SUBSCRIBES["recorder_node"]  # it serves what it finds, too
+"""node -> the topics it subscribes (the recorder and the Foxglove bridge: everything the
+graph publishes)"""
 
 CONTAINED = ("estimator_node", "controller_node", "reeling_node")
 """the nodes ``--compose`` runs in one container process"""
