@@ -35,13 +35,16 @@ def _run(out: Path, *args: str, timeout: float = 600.0) -> subprocess.CompletedP
 #: the line range of these runs (the default reels out to 150 m)
 SHORT = ("--set", "control.supervisor.max_length=110")
 CYCLES = {"elevation": 2, "velocity-angle": 1}
+VIZ = {"elevation"}
+"""the runs flown with the live view (--viz): one is enough, each process costs the suite time"""
 
 
 @pytest.fixture(scope="module", params=list(CYCLES))
 def flown(request, tmp_path_factory):
     out = tmp_path_factory.mktemp(request.param.replace("-", "_"))
     cycles = str(CYCLES[request.param])
-    proc = _run(out, "--retraction", request.param, "--cycles", cycles, "--viz", *SHORT)
+    viz = ("--viz",) if request.param in VIZ else ()
+    proc = _run(out, "--retraction", request.param, "--cycles", cycles, *viz, *SHORT)
     return request.param, out, proc
 
 
@@ -82,8 +85,9 @@ def test_bag_holds_every_documented_topic(flown):
         itf.SIM_STATE: "sensor_msgs/msg/JointState",
         itf.DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
         "/rosout": "rcl_interfaces/msg/Log",
-        itf.VIZ_MARKERS: "visualization_msgs/msg/MarkerArray",  # --viz
     }
+    if name in VIZ:
+        types[itf.VIZ_MARKERS] = "visualization_msgs/msg/MarkerArray"
     names = {
         itf.LINE_ANGLES: itf.LINE_ANGLE_NAMES,
         itf.DRUMS: itf.DRUM_NAMES,
@@ -116,8 +120,10 @@ def test_bag_holds_every_documented_topic(flown):
         assert abs(counts[topic] - n) <= 2, (topic, counts[topic], n)
     assert math.isclose(counts[itf.WIND], n / 10, rel_tol=0.01, abs_tol=2)
     assert phases == ["traction", "transition", "retraction"] * CYCLES[name] + ["done"], phases
-    # the live view: viz_node at its default 10 arrays per second of the estimates' stamps
-    assert math.isclose(counts[itf.VIZ_MARKERS], counts[itf.ESTIMATE] / 10, abs_tol=2)
+    if name in VIZ:  # the live view: viz_node at 10 arrays per second of the estimates' stamps
+        assert math.isclose(counts[itf.VIZ_MARKERS], counts[itf.ESTIMATE] / 10, abs_tol=2)
+    else:
+        assert itf.VIZ_MARKERS not in counts
 
 
 def test_the_markers_open_in_the_mcap_library(flown):
@@ -126,7 +132,9 @@ def test_the_markers_open_in_the_mcap_library(flown):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    _, out, _ = flown
+    name, out, _ = flown
+    if name not in VIZ:
+        pytest.skip("flown without --viz")
     (path,) = (out / "bag").glob("*.mcap")
     n = 0
     with path.open("rb") as fh:
@@ -169,7 +177,7 @@ def test_realtime_foxglove_serves_the_flying_graph(tmp_path):
 
     out = tmp_path / "fox"
     args = ["--realtime", "--foxglove", "--foxglove-port", "0", "--no-record"]
-    args += ["--cycles", "1", "--max-sim-time", "20"]
+    args += ["--cycles", "1", "--max-sim-time", "8"]
     proc = subprocess.Popen(
         ["bash", str(SCRIPT), "--out", str(out), *args],
         stdout=subprocess.PIPE,
@@ -192,7 +200,7 @@ def test_realtime_foxglove_serves_the_flying_graph(tmp_path):
         assert {c["topic"] for c in channels.values()} >= {itf.ESTIMATE, itf.CONTROLLER_STATE}
     finally:
         text, _ = proc.communicate(timeout=300)
-    assert "sim-time limit 20.0 s reached" in text, text[-3000:]
+    assert "sim-time limit 8.0 s reached" in text, text[-3000:]
 
 
 def test_no_record_flies_the_control_graph_alone(tmp_path):
