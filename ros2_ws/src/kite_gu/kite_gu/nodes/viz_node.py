@@ -89,8 +89,8 @@ class VizNode(KiteNode):
         if len(msg.position) != n or len(msg.velocity) != n:
             return
         t = itf.from_time(msg.header.stamp)
-        if t < self.last_t + self.period - 1e-9:
-            return
+        if self.last_t <= t < self.last_t + self.period - 1e-9:
+            return  # (stamps going back, e.g. a replay started again, draw at once)
         pos, vel = msg.position, msg.velocity
         theta, phi, r = pos[_EST["elevation"]], pos[_EST["azimuth"]], pos[_EST["length"]]
         if not all(math.isfinite(x) for x in (theta, phi, r)) or r <= 0:
