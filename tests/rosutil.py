@@ -54,14 +54,16 @@ def new_domain() -> int:
     start at different offsets); after :data:`DOMAINS` ids it raises, rather than reuse one.
 
     The workers of one ``pytest -n N`` run share the ids out: worker ``i`` takes every N-th
-    one from offset ``i``, so no two workers ever hand out the same id."""
+    one from offset ``i``, so no two workers ever hand out the same id. A worker that has
+    used its share (100 // N) starts again at its oldest id: its processes of that many
+    allocations ago are long stopped, and a module holds its domains only while its own tests
+    run (which modules a worker gets depends on the distribution, so a fixed share could run
+    out)."""
     k = next(_next)
-    if k >= DOMAINS // _WORKERS:
-        raise RuntimeError(
-            f"more than {DOMAINS // _WORKERS} domains in one pytest process "
-            f"({_WORKERS} worker(s) share {DOMAINS})"
-        )
-    return 1 + (_BASE + _WORKER + k * _WORKERS) % DOMAINS
+    share = DOMAINS // _WORKERS
+    if _WORKERS == 1 and k >= share:
+        raise RuntimeError(f"more than {DOMAINS} domains in one pytest process")
+    return 1 + (_BASE + _WORKER + (k % share) * _WORKERS) % DOMAINS
 
 
 def isolated_env(domain: int) -> dict[str, str]:

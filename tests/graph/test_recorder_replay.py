@@ -39,7 +39,17 @@ from kite_gu.ros.vocab import topic_key
 
 pytestmark = pytest.mark.integration
 
-DOMAIN = new_domain()
+_DOMAIN: list[int] = []
+
+
+def _domain() -> int:
+    """This module's domain, taken at first use, not at import (every pytest-xdist worker
+    imports every module)."""
+    if not _DOMAIN:
+        _DOMAIN.append(new_domain())
+    return _DOMAIN[0]
+
+
 N = 200  # steps published per topic
 DT = 0.01  # [s] sim time between steps
 DT_NS = 10_000_000
@@ -66,9 +76,9 @@ class Ros:
 
     def __init__(self, tmp: Path):
         self.tmp = tmp
-        self.env = isolated_env(DOMAIN)
+        self.env = isolated_env(_domain())
         self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=DOMAIN)
+        rclpy.init(context=self.context, domain_id=_domain())
         self.executor = SingleThreadedExecutor(context=self.context)
         self.nodes = []
         self.procs: list[NodeProcess] = []

@@ -67,7 +67,9 @@ DT_NS = 10_000_000
 NODES = ("estimator_node", "controller_node", "reeling_node", "sim_node")
 _BASE = os.getpid() * 5
 #: one domain per node under test, and one for the processes refused at start
-DOMAINS = {n: new_domain() for n in (*NODES, "bad_config")}
+DOMAINS: dict[str, int] = {}
+"""each node's domain (and one for the refused start-ups), taken when the module's graph starts,
+not at import: every pytest-xdist worker imports every module"""
 SOURCE = "test_bad_input:1"  # header.frame_id of every command this module sends to sim_node
 TORQUE = 20.0  # the drum torque this module commands (= control.reeling.torque_min)
 WAIT = 20.0  # [s] timeout of a wait for an answer (a loaded machine)
@@ -663,6 +665,7 @@ def graph(tmp_path_factory):
         "reeling_node": [],
         "sim_node": ["-p", f"config:={sim_yaml}"],
     }
+    DOMAINS.update({n: new_domain() for n in (*NODES, "bad_config")})
     try:
         # the processes refused at start first: they run while the others start
         for name, (_, text, _) in BAD_CONFIGS.items():
