@@ -125,7 +125,11 @@ def test_the_simulator_reports_missed_commands(split):
     _, _, out, _, rep = split
     s = rep["sim_node"]
     assert s["missed_since_cut"] >= 1, s
-    assert s["at_end"]["missed_steering_cmd"] >= 1, s
+    # which command stream misses first depends on what crossed the link before the cut: a
+    # fresh-clone run (fae9361) saw the steering command of the cut's step arrive and only the
+    # main drum's miss (missed_steering_cmd 0, missed_main_drum_cmd 1)
+    end = s["at_end"]
+    assert end["missed_steering_cmd"] + end["missed_main_drum_cmd"] >= 1, s
     m = json.loads((out / "metrics.json").read_text())
     assert m["missed_deadlines"] >= 1
 
