@@ -51,6 +51,7 @@ def _domain() -> int:
 
 
 N = 200  # steps published per topic
+NSTALL = 900  # clocks published while a recorder is stopped (above depth 10, below 1000)
 DT = 0.01  # [s] sim time between steps
 DT_NS = 10_000_000
 DEEP = QoSProfile(
@@ -331,6 +332,42 @@ def test_killed_recorder_bag_is_recovered_up_to_its_last_chunk(ros, tmp_path):
     assert info.returncode == 0 and "/t_b/joints" in info.stdout, info.stderr
     again = subprocess.run([*cli, "recover", str(out)], capture_output=True, text=True)
     assert again.returncode == 2 and "exists already" in again.stderr
+
+
+def test_a_stalled_recorder_loses_no_clock(ros, tmp_path):
+    """/clock as sim_node publishes it (``interface.CLOCK_QOS``) keeps what a reader has not
+    taken yet: a recorder stopped while 900 steps go by records all 900 once it runs again
+    (at the old depth 10 it does not: fewer than 900 reach the disk within 20 s).
+    With the writer's history at depth 10 a lagging recorder lost up to 201 in a row (two
+    graphs flown at once on the two cores, tests/graph/test_namespaces.py)."""
+    n = ros.node("pub_c")
+    clock = n.create_publisher(Clock, itf.CLOCK, itf.CLOCK_QOS)
+    diag = Diagnostics(n)
+    out = tmp_path / "bag_c"
+    rec = ros.start(
+        "recorder_node", f"output:={out}", "chunk_period:=0.1", "topics:=[/clock]", tag="rec_c"
+    )
+    try:
+        wait_for(
+            lambda: clock.get_subscription_count() or rec.poll() is not None,
+            30.0,
+            "the recorder to subscribe",
+        )
+        assert rec.poll() is None, ros.output(rec)
+        os.kill(rec.pid, signal.SIGSTOP)
+        try:
+            for k in range(NSTALL):
+                clock.publish(clock_msg((k + 1) * DT))
+        finally:
+            os.kill(rec.pid, signal.SIGCONT)
+        wait_for(lambda: diag.get("rec_c", "flushed", 0) >= NSTALL, 20.0, "every clock on disk")
+        assert ros.finish(rec) == 0, ros.output(rec)
+    finally:
+        ros.drop(n)
+    data = bag.read_bag(out)
+    assert [itf.stamp_ns(m.clock) for _, m in data[itf.CLOCK]] == [
+        (k + 1) * DT_NS for k in range(NSTALL)
+    ]
 
 
 # -------------------------------------------------------------------------------- (c) replay

@@ -155,10 +155,14 @@ VIZ_QOS = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 
-#: /clock as rclpy's time source subscribes to it.
+#: /clock: reliable, volatile, as deep as the streams. Every subscriber matches it (rclpy's
+#: time source takes it best effort, depth 1); the depth is the writer's history, which is
+#: what a reader that lags behind still gets its samples from: at depth 10 a recorder lagging
+#: on a loaded machine lost up to 201 clocks in a row (the test of a stopped recorder, 900
+#: clocks: lost at depth 10, all recorded at 1000).
 CLOCK_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=10,
+    depth=1000,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
