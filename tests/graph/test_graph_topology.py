@@ -1,5 +1,6 @@
 """The launcher's topology table (kite_gu.graph.topology) against the endpoints the running
-nodes really create: the one definition the graph is waited on must not drift from the nodes."""
+nodes really create: the one definition the graph is waited on must not drift from the nodes.
+The graph is started in a namespace, so a topic a node names absolutely shows up too."""
 
 from __future__ import annotations
 
@@ -10,11 +11,14 @@ import pytest
 from kite_gu.graph import topology
 from kite_gu.graph.observe import Observer
 from kite_gu.graph.processes import Graph
+from kite_gu.ros import interface as itf
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
-INFRA = {"/rosout", "/parameter_events", "/clock"}
-"""what every node has (/clock: the nodes on sim time; it is not part of the wiring)"""
+NS = "/gu7"
+INFRA = {"/rosout", "/parameter_events", f"{NS}/clock"}
+"""what every node has (/clock, remapped into the namespace: the nodes on sim time; it is not
+part of the wiring)"""
 
 
 def _endpoints(obs: Observer, name: str) -> tuple[set[str], set[str]]:
@@ -24,27 +28,36 @@ def _endpoints(obs: Observer, name: str) -> tuple[set[str], set[str]]:
 
     n = obs.node
     try:
-        pubs = {t for t, _ in n.get_publisher_names_and_types_by_node(name, "/")} - INFRA
-        subs = {t for t, _ in n.get_subscriber_names_and_types_by_node(name, "/")} - INFRA
+        pubs = {t for t, _ in n.get_publisher_names_and_types_by_node(name, NS)} - INFRA
+        subs = {t for t, _ in n.get_subscriber_names_and_types_by_node(name, NS)} - INFRA
     except NodeNameNonExistentError:
         return set(), set()
     return pubs, subs
 
 
 def _tables(name: str) -> tuple[set[str], set[str]]:
-    return set(topology.PUBLISHES[name]) - INFRA, set(topology.SUBSCRIBES[name]) - INFRA
+    def names(ts):
+        return {itf.qualified(t, NS) for t in ts} - INFRA
+
+    return names(topology.PUBLISHES[name]), names(topology.SUBSCRIBES[name])
 
 
 def test_the_tables_are_what_the_nodes_create(tmp_path, ros_env):
+    """In the namespace NS (as ``full_cycle.sh --namespace`` starts them): every node's
+    endpoints are the tables' names under NS, the global ones as they are."""
     nodes = ("recorder_node", "estimator_node", "controller_node", "reeling_node", "sim_node")
     nodes += ("viz_node",)
-    with Graph(tmp_path / "logs", env=ros_env) as g, Observer("topology_test") as obs:
+    args = itf.namespace_args(NS)
+    with (
+        Graph(tmp_path / "logs", env=ros_env, node_args=args) as g,
+        Observer("topology_test") as obs,
+    ):
         g.start_node("recorder_node", ["-p", f"output:={tmp_path / 'bag'}"])
         for n in nodes[1:4]:
             g.start_node(n, list(topology.LOCKSTEP_ARGS[n]))
         g.start_node("viz_node")
         g.start_node("sim_node", ["-p", "sim.startup_subscribers:=3"])
-        obs.wait_connected(nodes, timeout=60.0)
+        obs.wait_connected(nodes, timeout=60.0, namespace=NS)
         # until every node's endpoints are seen (the recorder subscribes a topic once it sees
         # its publisher, the sim's last), then they must be the tables' exactly
         end = time.monotonic() + 60.0

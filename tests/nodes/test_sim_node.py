@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import signal
 import threading
 import time
@@ -307,6 +308,10 @@ def test_a_second_command_publisher_is_detected_reported_and_ignored():
         assert int(d["ignored_steering_cmd"]) >= 140, d  # 1.5 s at 100 Hz, none applied
         assert "rogue_commander" in d["command_publishers"], d
         assert "test_commander" in d["command_publishers"], d
+        # each named with its writer's GID, as the graph gives it
+        assert re.search(
+            r"rogue_commander \(gid ([0-9a-f]{2}\.){3,}[0-9a-f]{2}\)", d["command_publishers"]
+        )
         assert d["_level"] == "1"
         assert d["missed_deadlines"] == "0"
         i = itf.SIM_STATE_NAMES.index("steering")

@@ -11,6 +11,11 @@ The MCAP file is scanned record by record (:func:`scan_mcap`), which also reads 
 recorder was killed (no summary, no footer, the last chunk cut short): every complete chunk is
 read, reading stops at the first incomplete record, and :attr:`RawBag.truncated` says what
 happened. A rosbag2 directory of another storage is read with :func:`kite_gu.bag.open_bag`.
+
+A bag of a ground unit flown in a namespace (``full_cycle.sh --namespace /gu2``: ``/gu2/gu/
+drums``, ``/gu2/clock``, ...) is read under the contract's names (``/gu/drums``, ``/clock``):
+:class:`UnitNames` takes the unit's namespace off, the one given or the one the bag's unit
+topics are under; a bag with the topics of several units needs the namespace named.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from kite_gu import bag as kbag
+from kite_gu.ros import interface as itf
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 _OP_HEADER, _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = 1, 2, 3, 4, 5, 6
@@ -54,6 +60,40 @@ class RawBag:
     """selected topic -> ``[(log_time_ns, data), ...]`` in file order"""
     truncated: str = ""
     """``""`` for a complete bag, else why it was scanned and where reading stopped"""
+    namespace: str = "/"
+    """the namespace of the ground unit read (its topics are named without it here)"""
+
+
+class UnitNames:
+    """Bag topic -> the contract's name, for the ground unit under ``namespace`` (None: the
+    namespace the bag's unit topics are under, :func:`kite_gu.ros.interface.unit_namespace`).
+    Topics of another unit are ``None`` (left out: a root unit's ``/gu/drums`` would read as
+    the chosen one's); :meth:`check` raises when the namespace was left to find and the bag
+    holds several units."""
+
+    def __init__(self, namespace: str | None = None):
+        self.given = namespace is not None
+        self.namespace = namespace
+        self.seen: set[str] = set()
+
+    def local(self, topic: str) -> str | None:
+        ns = itf.unit_namespace(topic)
+        if ns is None:
+            return topic
+        self.seen.add(ns)
+        if self.namespace is None:
+            self.namespace = ns
+        return itf.local_name(topic, ns) if ns == self.namespace else None
+
+    def check(self, path: Path) -> str:
+        """The unit's namespace (``/`` if the bag has no unit topic), or
+        :class:`kite_gu.bag.BagError` if it was to be found and is not one."""
+        if not self.given and len(self.seen) > 1:
+            raise kbag.BagError(
+                f"{path} holds the topics of {len(self.seen)} ground units "
+                f"({', '.join(sorted(self.seen))}): name the one to read (namespace)"
+            )
+        return self.namespace or "/"
 
 
 # --------------------------------------------------------------------------------- reading
@@ -84,6 +124,7 @@ def read_raw(
     choose: Callable[[set[str]], Iterable[str]],
     candidates: Iterable[str],
     allow_truncated: bool = True,
+    namespace: str | None = None,
 ) -> RawBag:
     """Serialized messages of the topics ``choose(topics in the bag)`` selects.
 
@@ -102,6 +143,9 @@ def read_raw(
         every topic ``choose`` may select (what the scan keeps before it knows every topic)
     allow_truncated : bool
         analyse what a truncated file holds (default); else raise :class:`kite_gu.bag.BagError`
+    namespace : str, optional
+        the namespace of the ground unit to read (default: the one the bag's unit topics are
+        under, see :class:`UnitNames`); the topics are given without it
 
     Raises
     ------
@@ -114,9 +158,9 @@ def read_raw(
     if not p.exists():
         raise NotABagError(f"{p} does not exist")
     if p.is_dir() and not list(p.glob("*.mcap")) and (p / "metadata.yaml").is_file():
-        return _read_with_rosbags(p, choose)
+        return _read_with_rosbags(p, choose, UnitNames(namespace))
     mcap_file = _mcap_of(p)
-    raw = scan_mcap(mcap_file, set(candidates), choose)
+    raw = scan_mcap(mcap_file, set(candidates), choose, UnitNames(namespace))
     chosen = set(choose(set(raw.topics)))
     raw.messages = {t: m for t, m in raw.messages.items() if t in chosen}
     raw.path = p
@@ -131,18 +175,23 @@ def read_raw(
     return raw
 
 
-def _read_with_rosbags(p: Path, choose: Callable[[set[str]], Iterable[str]]) -> RawBag:
+def _read_with_rosbags(
+    p: Path, choose: Callable[[set[str]], Iterable[str]], names: UnitNames
+) -> RawBag:
     with kbag.open_bag(p) as reader:
-        topics = {c.topic: c.msgtype for c in reader.connections}
+        local = {c.topic: names.local(c.topic) for c in reader.connections}
+        namespace = names.check(p)
+        own = [c for c in reader.connections if local[c.topic] is not None]
+        topics = {local[c.topic]: c.msgtype for c in own}
         counts: dict[str, int] = {}
-        for c in reader.connections:
-            counts[c.topic] = counts.get(c.topic, 0) + c.msgcount
+        for c in own:
+            counts[local[c.topic]] = counts.get(local[c.topic], 0) + c.msgcount
         wanted = set(choose(set(topics)))
-        conns = [c for c in reader.connections if c.topic in wanted]
+        conns = [c for c in own if local[c.topic] in wanted]
         out: dict[str, list[tuple[int, bytes]]] = {t: [] for t in wanted if t in topics}
         for conn, t, raw in reader.messages(connections=conns):
-            out[conn.topic].append((t, bytes(raw)))
-    return RawBag(p, topics, counts, out)
+            out[local[conn.topic]].append((t, bytes(raw)))
+    return RawBag(p, topics, counts, out, namespace=namespace)
 
 
 def _decompressor(name: str) -> Callable[[bytes, int], bytes]:
@@ -173,8 +222,11 @@ def scan_mcap(
     path: str | Path,
     topics: set[str],
     choose: Callable[[set[str]], Iterable[str]] | None = None,
+    names: UnitNames | None = None,
 ) -> RawBag:
     """Read an MCAP file front to back without its summary, keeping the messages of ``topics``.
+
+    Topics are named by ``names`` (default: the unit's namespace found and taken off).
 
     With ``choose``, only the topics of ``topics & choose(topics seen so far)`` are kept (the
     choice is made again at each new channel). Every complete record is read (chunks
@@ -188,6 +240,8 @@ def scan_mcap(
         the file does not start with the MCAP magic
     """
     path = Path(path)
+    names = names or UnitNames()
+    local = names.local
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, int]] = {}
     counts: dict[str, int] = {}
@@ -220,6 +274,10 @@ def scan_mcap(
             elif op == _OP_CHANNEL:
                 cid, sid = struct.unpack_from("<HH", buf, a)
                 topic, _ = _string(buf, a + 4)
+                topic = local(topic)
+                if topic is None:  # another unit's
+                    pos = b
+                    continue
                 channels[cid] = (topic, sid)
                 if choose is not None:
                     # what to keep depends on the topics seen so far (e.g. no sensor topics
@@ -291,7 +349,8 @@ def scan_mcap(
     n = sum(counts.values())
     state = "" if footer else f"read {n} messages from {chunks} complete chunks; {stop}"
     topic_types = {topic: schemas.get(sid, "") for topic, sid in channels.values()}
-    return RawBag(path, topic_types, counts, out, truncated=state)
+    namespace = names.check(path)
+    return RawBag(path, topic_types, counts, out, truncated=state, namespace=namespace)
 
 
 # ---------------------------------------------------------------------------------- layouts

@@ -181,6 +181,8 @@ class Run:
     force_fit: dict = field(default_factory=dict)
     """``Ccal`` of ``eqn:CWTFmodel`` fitted to the run (:func:`fit_force_model`)"""
     read_time_s: float = 0.0
+    namespace: str = "/"
+    """the ground unit's namespace in the bag (its topics are named without it here)"""
 
     @property
     def name(self) -> str:
@@ -340,13 +342,14 @@ def _params(path: Path, params_file: str | Path | None) -> tuple[SystemParams, s
 
 def _sim_diagnostics(raw: rawbag.RawBag) -> dict[str, str]:
     msgtype = raw.topics.get(DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray")
+    own = itf.status_name("sim_node", raw.namespace)  # of this unit, not another's
     for _, data in reversed(raw.messages.get(DIAGNOSTICS, [])):
         try:
             msg = rawbag.decode(msgtype, data)
         except Exception:  # noqa: BLE001 - a damaged diagnostics message is skipped
             continue
         for st in msg.status:
-            if st.name == "kite_gu/sim_node":
+            if st.name == own:
                 return {kv.key: kv.value for kv in st.values}
     return {}
 
@@ -356,6 +359,7 @@ def load_run(
     params_file: str | Path | None = None,
     require: tuple[str, ...] = (),
     allow_truncated: bool = True,
+    namespace: str | None = None,
 ) -> Run:
     """Read a bag into a :class:`Run`.
 
@@ -370,6 +374,9 @@ def load_run(
         topics without which to raise ``KeyError`` (naming them) instead of analysing less
     allow_truncated : bool
         scan a bag that cannot be opened (default) instead of raising
+    namespace : str, optional
+        the namespace of the ground unit to read (default: the one the bag's topics are under;
+        a bag of several units needs it, :class:`.rawbag.UnitNames`)
 
     Raises
     ------
@@ -380,7 +387,9 @@ def load_run(
     """
     t_start = time.perf_counter()
     path = Path(path)
-    raw = rawbag.read_raw(path, _choose, _TOPICS, allow_truncated=allow_truncated)
+    raw = rawbag.read_raw(
+        path, _choose, _TOPICS, allow_truncated=allow_truncated, namespace=namespace
+    )
     have = {t for t in raw.topics if raw.counts.get(t, 0) > 0}
     if missing := [t for t in require if t not in have]:
         raise KeyError(f"{path}: the bag has no {', '.join(missing)}")
@@ -605,6 +614,7 @@ def load_run(
         notes=notes,
         diagnostics=_sim_diagnostics(raw),
         truncated=raw.truncated,
+        namespace=raw.namespace,
         force_fit=force_fit,
         read_time_s=time.perf_counter() - t_start,
     )

@@ -46,13 +46,13 @@ def _warn(msg: str) -> None:
     print(f"analyze: warning: {msg}", file=sys.stderr)
 
 
-def load(bag: str, params: str | None):
-    """The :class:`~kite_gu.analysis.series.Run` of ``bag``, or ``None`` after printing why
-    it cannot be read."""
+def load(bag: str, params: str | None, namespace: str | None = None):
+    """The :class:`~kite_gu.analysis.series.Run` of ``bag`` (of the ground unit under
+    ``namespace``, default the bag's one), or ``None`` after printing why it cannot be read."""
     from kite_gu.analysis.series import load_run
 
     try:
-        return load_run(bag, params)
+        return load_run(bag, params, namespace=namespace)
     except (kbag.BagError, ConfigError, OSError) as exc:
         _err(str(exc))
         return None
@@ -104,17 +104,30 @@ def main(argv: list[str] | None = None) -> int:
         metavar="FILE",
         help="the run's parameters (default: params.yaml beside the bag); once per bag",
     )
+    ap.add_argument(
+        "--namespace",
+        metavar="NS",
+        help="the ground unit to read, for a bag of several (default: the bag's one unit, "
+        "in whatever namespace it flew)",
+    )
     ap.add_argument("--no-figures", action="store_true", help="no PNG figures")
     ap.add_argument("--no-csv", action="store_true", help="no CSV export")
     ap.add_argument("--quiet", action="store_true", help="print only warnings and errors")
     args = ap.parse_args(argv)
+    if args.namespace is not None:
+        from kite_gu.ros import interface as itf
+
+        try:
+            args.namespace = itf.check_namespace(args.namespace)
+        except ValueError as exc:
+            ap.error(str(exc))
     if args.params and len(args.params) != len(args.bags):
         ap.error(f"--params given {len(args.params)} times for {len(args.bags)} bags")
     if args.compare and not 2 <= len(args.bags) <= 4:
         ap.error(f"--compare needs 2 to 4 bags, got {len(args.bags)}")
     t0 = time.perf_counter()
     params = args.params or [None] * len(args.bags)
-    runs = [load(b, p) for b, p in zip(args.bags, params, strict=True)]
+    runs = [load(b, p, args.namespace) for b, p in zip(args.bags, params, strict=True)]
     codes = [EXIT_UNREADABLE] if any(r is None for r in runs) else []
     ok = [r for r in runs if r is not None]
     if not ok or (args.compare and codes):

@@ -11,7 +11,9 @@ bag, ``*.json`` and ``*.csv`` under them, matched by relative path) or two singl
   multiset per topic (the recorder's interleaving of topics and publishers depends on the
   scheduler); a command's source tag ``<node>:<pid>`` counts without its pid. Topic sets and
   message types must agree too; the wall-clock topics
-  (:data:`WALL_TOPICS`) are skipped unless ``--ignore-topic`` is given.
+  (:data:`WALL_TOPICS`) are skipped unless ``--ignore-topic`` is given. A ground unit flown
+  in a namespace is compared under the contract's names (``/gu2/gu/drums`` as ``/gu/drums``,
+  :class:`kite_gu.analysis.rawbag.UnitNames`), so the same run in two namespaces is the same.
 - JSON files: compared as data, key by key; keys named with ``--ignore-key`` (default: those
   holding wall-clock measurements, :data:`WALL_KEYS`) are skipped at any depth.
 - CSV and other files: compared byte for byte.
@@ -108,19 +110,22 @@ def bag_digest(path: Path, ignore_topics: set[str]) -> dict[str, TopicDigest]:
     from mcap.reader import make_reader
 
     from kite_gu import bag as kbag
+    from kite_gu.analysis.rawbag import UnitNames
 
     store = kbag.jazzy_typestore()
     out: dict[str, TopicDigest] = {}
+    names = UnitNames()
     try:
         with open(_mcap_file(path), "rb") as fh:
             for schema, channel, message in make_reader(fh).iter_messages(log_time_order=False):
-                if channel.topic in ignore_topics:
+                topic = names.local(channel.topic)
+                if topic is None or topic in ignore_topics:  # None: another unit's
                     continue
                 name = schema.name if schema is not None else ""
-                d = out.get(channel.topic)
+                d = out.get(topic)
                 if d is None:
                     kbag.ensure_type(name, store)
-                    d = out[channel.topic] = TopicDigest(name)
+                    d = out[topic] = TopicDigest(name)
                 msg = _normalized(store.deserialize_cdr(message.data, name))
                 canon = bytes(store.serialize_cdr(msg, name))
                 ns = _stamp(msg)
@@ -128,6 +133,7 @@ def bag_digest(path: Path, ignore_topics: set[str]) -> dict[str, TopicDigest]:
                     d.unstamped[canon] += 1
                 else:
                     d.stamped.setdefault(ns, []).append(canon)
+        names.check(path)
     except Unreadable:
         raise
     except Exception as exc:  # noqa: BLE001 (a broken file of any kind)

@@ -130,6 +130,14 @@ def parser() -> argparse.ArgumentParser:
         help="the bridge's port (default 8765; 0: any free port, printed in its log)",
     )
     g.add_argument(
+        "--namespace",
+        default="/",
+        metavar="NS",
+        help="fly the ground unit under the ROS namespace NS (e.g. /gu2: /gu2/gu/line_angles, "
+        "..., its /clock remapped to NS/clock), so another unit can share the domain "
+        "(default /); the recorder keeps to NS and the global topics",
+    )
+    g.add_argument(
         "--max-sim-time",
         type=_positive_seconds,
         metavar="S",
@@ -155,6 +163,10 @@ def resolve(args: argparse.Namespace) -> tuple[scenario.Scenario, Path]:
             "control.supervisor.cycles = 0 (fly on forever) cannot be run by full_cycle.sh, "
             "which ends when the cycles are done: give --cycles N (N >= 1)"
         )
+    try:
+        args.namespace = itf.check_namespace(args.namespace)
+    except ValueError as exc:
+        raise ConfigError(f"--namespace: {exc}") from None
     if not 0 <= args.foxglove_port <= 65535:
         raise ConfigError(f"--foxglove-port: expected a TCP port 0-65535, got {args.foxglove_port}")
     if args.compose and sc.process_faults:
@@ -194,6 +206,8 @@ class Options:
     """also run viz_node (the live view's markers)"""
     foxglove_port: int | None = None
     """also run foxglove_bridge on this port (and viz_node)"""
+    namespace: str = "/"
+    """the ground unit's ROS namespace (checked: :func:`kite_gu.ros.interface.check_namespace`)"""
 
 
 @dataclass
@@ -232,7 +246,7 @@ def start_nodes(g: Graph, out: Path, opts: Options) -> list[str]:
         g.start(
             "container",
             [*python_command("kite_gu.apps.container"), "--nodes", ",".join(topology.CONTAINED)]
-            + ["--ros-args", "-p", config, "-p", "use_sim_time:=true"],
+            + ["--ros-args", *g.node_args, "-p", config, "-p", "use_sim_time:=true"],
         )
     else:
         for n in CONTROL_NODES:
@@ -268,11 +282,12 @@ def run(
     cycles = p.control.supervisor.cycles
     env = isolated_env(env=env)
     join(env)
-    with Graph(out / "logs", env=env, say=say) as g:
+    node_args = itf.namespace_args(opts.namespace)
+    with Graph(out / "logs", env=env, say=say, node_args=node_args) as g:
         nodes = start_nodes(g, out, opts)
         try:
             with Observer("full_cycle_observer") as obs:
-                obs.wait_connected(nodes, opts.connect_timeout)
+                obs.wait_connected(nodes, opts.connect_timeout, namespace=opts.namespace)
         except NotConnected as exc:
             g.close()
             say(f"the nodes did not come up ({exc}); see {out / 'logs'}/")
@@ -297,7 +312,14 @@ def run(
         faults = ProcessFaults(list(sc.process_faults), g) if sc.process_faults else None
         tick = (lambda: on_tick(g)) if on_tick else None
         t0 = time.monotonic()
-        with Monitor(cycles, faults=faults, on_progress=on_progress, on_tick=tick, say=own) as mon:
+        with Monitor(
+            cycles,
+            faults=faults,
+            on_progress=on_progress,
+            on_tick=tick,
+            say=own,
+            namespace=opts.namespace,
+        ) as mon:
             code = mon.run(max_sim_time=opts.max_sim_time or 1e9)
             sim_t = mon.progress.sim_t
         wall = time.monotonic() - t0
@@ -341,6 +363,7 @@ def main(argv: list[str] | None = None) -> int:
         record=not args.no_record,
         viz=args.viz,
         foxglove_port=args.foxglove_port if args.foxglove else None,
+        namespace=args.namespace,
     )
     try:
         with interrupt_on_signals():

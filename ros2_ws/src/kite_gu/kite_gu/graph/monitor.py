@@ -6,7 +6,8 @@ context and prints one line per phase change (sim time, cycle, real-time factor)
 It watches, it does not take part: ``/clock`` (100 messages per sim second) is not handled
 message by message but read when needed (best effort, depth 1: the newest value, every 50 ms
 wall, every 5 ms while a process fault is due, and at each phase change), and the monitor's
-node runs on the wall clock, so the run is not slowed by its observer.
+node runs on the wall clock, so the run is not slowed by its observer. A ground unit in a
+namespace is watched there (``namespace``: its topics, its ``/clock``, its sim_node's status).
 :meth:`Monitor.run` returns
 
 * 0 when the phase ``done`` is published (all cycles flown), :data:`DONE_TAIL_S` of sim time
@@ -124,6 +125,7 @@ class Monitor:
         on_progress: Callable[[Progress], None] | None = None,
         on_tick: Callable[[], None] | None = None,
         say: Callable[[str], None] | None = None,
+        namespace: str = "/",
     ):
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
@@ -141,7 +143,7 @@ class Monitor:
         self._clock_node = rclpy.create_node("monitor_clock", context=self.context)
         self._clock_sub = self._clock_node.create_subscription(
             Clock,
-            itf.CLOCK,
+            itf.qualified(itf.CLOCK, namespace),
             lambda msg: None,
             QoSProfile(
                 history=HistoryPolicy.KEEP_LAST,
@@ -165,10 +167,15 @@ class Monitor:
         self.done_at = (0.0, 0.0)  # sim and wall time of "done"
         self.resume: dict = {}  # the controller's phase, cycle and side (for a restart)
         n = self.node
-        n.create_subscription(String, itf.PHASE, self._on_phase, itf.LATCHED_QOS)
+        self.sim_status = itf.status_name("sim_node", namespace)
+        n.create_subscription(
+            String, itf.qualified(itf.PHASE, namespace), self._on_phase, itf.LATCHED_QOS
+        )
         n.create_subscription(DiagnosticArray, itf.DIAGNOSTICS, self._on_diag, 50)
         if faults is not None and any(f.node == "controller_node" for f in faults.todo):
-            n.create_subscription(JointState, itf.CONTROLLER_STATE, self._on_state, 10)
+            n.create_subscription(
+                JointState, itf.qualified(itf.CONTROLLER_STATE, namespace), self._on_state, 10
+            )
 
     def _on_state(self, msg) -> None:
         p = msg.position
@@ -188,7 +195,7 @@ class Monitor:
 
     def _on_diag(self, msg) -> None:
         for st in msg.status:
-            if st.name != "kite_gu/sim_node":
+            if st.name != self.sim_status:
                 continue
             values = {kv.key: kv.value for kv in st.values}
             self.progress.missed = values.get("missed_deadlines", self.progress.missed)
@@ -274,11 +281,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-sim-time", type=float, default=1e9)
     ap.add_argument("--stall-timeout", type=float, default=30.0)
     ap.add_argument("--startup-timeout", type=float, default=60.0)
+    ap.add_argument("--namespace", default="/", help="the ground unit's namespace (default /)")
     args = ap.parse_args(argv)
+    try:
+        namespace = itf.check_namespace(args.namespace)
+    except ValueError as exc:
+        ap.error(str(exc))
     from kite_gu.graph.processes import Interrupted, interrupt_on_signals
 
     try:
-        with interrupt_on_signals(), Monitor(args.cycles) as mon:
+        with interrupt_on_signals(), Monitor(args.cycles, namespace=namespace) as mon:
             return mon.run(args.max_sim_time, args.stall_timeout, args.startup_timeout)
     except Interrupted as exc:
         return exc.exit_code

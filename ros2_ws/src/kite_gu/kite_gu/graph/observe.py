@@ -16,6 +16,7 @@ import time
 from collections.abc import Iterable, Mapping
 
 from kite_gu.graph import topology
+from kite_gu.ros import interface as itf
 
 
 class NotConnected(RuntimeError):
@@ -75,10 +76,14 @@ class Observer:
         timeout: float,
         extra: Mapping[str, tuple[int, int]] | None = None,
         subscribes: Mapping[str, Iterable[str]] | None = None,
+        namespace: str = "/",
     ) -> None:
         """Until the links among ``nodes`` (:func:`topology.links`, ``subscribes`` replacing
-        a node's subscriptions) plus ``extra`` are seen."""
-        want = topology.links(nodes, subscribes)
+        a node's subscriptions) of the ground unit under ``namespace`` plus ``extra`` (graph
+        names) are seen."""
+        want = {
+            itf.qualified(t, namespace): n for t, n in topology.links(nodes, subscribes).items()
+        }
         for t, (p, s) in (extra or {}).items():
             p0, s0 = want.get(t, (0, 0))
             want[t] = (p0 + p, s0 + s)

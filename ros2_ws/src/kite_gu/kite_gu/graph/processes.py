@@ -152,6 +152,9 @@ class Graph:
         scheduling group (autogroup: a loaded machine's CPU is shared between sessions first),
         so in their own sessions the run's processes together get more of it, each as much as
         any other session; the default keeps them in the launcher's group, sharing its part.
+    node_args : sequence of str, optional
+        ``--ros-args`` every node started by :meth:`start_node` gets first (a ground unit's
+        namespace: :func:`kite_gu.ros.interface.namespace_args`)
     """
 
     def __init__(
@@ -160,8 +163,10 @@ class Graph:
         env: Mapping[str, str] | None = None,
         say=None,
         new_session: bool = False,
+        node_args: Sequence[str] = (),
     ):
         self.new_session = new_session
+        self.node_args = list(node_args)
         self.logs = Path(logs) if logs is not None else None
         if self.logs is not None:
             self.logs.mkdir(parents=True, exist_ok=True)
@@ -202,6 +207,7 @@ class Graph:
     ) -> Process:
         """Start node executable ``executable or name`` with ``args`` then ``--ros-args``."""
         argv = [*node_command(executable or name), *args]
+        ros_args = [*self.node_args, *ros_args]
         if ros_args:
             argv += ["--ros-args", *ros_args]
         return self.start(name, argv, group=group, prefix=prefix, env=env)

@@ -61,11 +61,19 @@ class ControllerNode(KiteNode):
         except ConfigError as exc:
             raise SystemExit(self._fatal(str(exc))) from None
         self._resume()
-        self.pub_cmd = self.create_publisher(JointState, itf.STEERING_CMD, itf.STREAM_QOS)
-        self.pub_state = self.create_publisher(JointState, itf.CONTROLLER_STATE, itf.STREAM_QOS)
-        self.pub_phase = self.create_publisher(String, itf.PHASE, itf.LATCHED_QOS)
-        self.pub_scale = self.create_publisher(Float64, itf.REEL_IN_SCALE, itf.LATCHED_QOS)
-        self.pub_speed = self.create_publisher(Float64, itf.REEL_IN_SPEED, itf.LATCHED_QOS)
+        self.pub_cmd = self.create_publisher(
+            JointState, itf.relative(itf.STEERING_CMD), itf.STREAM_QOS
+        )
+        self.pub_state = self.create_publisher(
+            JointState, itf.relative(itf.CONTROLLER_STATE), itf.STREAM_QOS
+        )
+        self.pub_phase = self.create_publisher(String, itf.relative(itf.PHASE), itf.LATCHED_QOS)
+        self.pub_scale = self.create_publisher(
+            Float64, itf.relative(itf.REEL_IN_SCALE), itf.LATCHED_QOS
+        )
+        self.pub_speed = self.create_publisher(
+            Float64, itf.relative(itf.REEL_IN_SPEED), itf.LATCHED_QOS
+        )
         self._scale = math.nan
         self._speed = math.nan
         # header.frame_id: this process as the command's source (sim_node arbitrates)
@@ -81,7 +89,7 @@ class ControllerNode(KiteNode):
         self.watch_input(itf.ESTIMATE, self.params.control.supervisor.input_timeout_wall)
         # in lockstep, the estimates once the command reaches the ground unit
         self._start_timer = connect.when_connected(
-            self, self.pub_cmd, itf.LINE_ANGLES, self._subscribe_inputs
+            self, self.pub_cmd, itf.relative(itf.LINE_ANGLES), self._subscribe_inputs
         )
 
     def _resume(self) -> None:
@@ -136,7 +144,11 @@ class ControllerNode(KiteNode):
 
     def _subscribe_inputs(self) -> None:
         self.create_subscription(
-            JointState, itf.ESTIMATE, self.guarded(self._on_estimate), itf.STREAM_QOS, raw=True
+            JointState,
+            itf.relative(itf.ESTIMATE),
+            self.guarded(self._on_estimate),
+            itf.STREAM_QOS,
+            raw=True,
         )
 
     def on_params_changed(self, old, new) -> None:

@@ -79,21 +79,23 @@ class EstimatorNode(KiteNode):
             self.watch_input(topic, self.params.estimator.input_timeout_wall)
         self._wind: list[AnemometerSample] = []
         self._last_ns = -1
-        self.pub_est = self.create_publisher(JointState, itf.ESTIMATE, itf.STREAM_QOS)
-        self.pub_wind = self.create_publisher(Vector3Stamped, itf.ESTIMATED_WIND, itf.STREAM_QOS)
+        self.pub_est = self.create_publisher(JointState, itf.relative(itf.ESTIMATE), itf.STREAM_QOS)
+        self.pub_wind = self.create_publisher(
+            Vector3Stamped, itf.relative(itf.ESTIMATED_WIND), itf.STREAM_QOS
+        )
         self._est_wires = fastmsg.WireCache(codecs.estimate_wire)
         self._wind_wire = codecs.vector_wire("gu")
         self.last: Estimate | None = None
         # in lockstep, the sensor inputs once the estimate reaches the controller
         self._start_timer = connect.when_connected(
-            self, self.pub_est, itf.STEERING_CMD, self._subscribe_inputs
+            self, self.pub_est, itf.relative(itf.STEERING_CMD), self._subscribe_inputs
         )
 
     def _subscribe_inputs(self) -> None:
         q, o = itf.STREAM_QOS, itf.SENSOR_QOS_OVERRIDES
         self.create_subscription(
             JointState,
-            itf.LINE_ANGLES,
+            itf.relative(itf.LINE_ANGLES),
             self.guarded(self._on_angles),
             q,
             raw=True,
@@ -101,14 +103,18 @@ class EstimatorNode(KiteNode):
         )
         self.create_subscription(
             JointState,
-            itf.DRUMS,
+            itf.relative(itf.DRUMS),
             self.guarded(self._on_drums),
             q,
             raw=True,
             qos_overriding_options=o,
         )
         self.create_subscription(
-            Vector3Stamped, itf.WIND, self.guarded(self._on_wind), q, qos_overriding_options=o
+            Vector3Stamped,
+            itf.relative(itf.WIND),
+            self.guarded(self._on_wind),
+            q,
+            qos_overriding_options=o,
         )
 
     def on_params_changed(self, old, new) -> None:

@@ -5,6 +5,13 @@ time), and subscribed with ``raw=True``: the serialized bytes are written as rec
 is decoded (about 25 k msg/s and more with the EventsExecutor). ``/clock``, ``/rosout``,
 ``/diagnostics`` and ``/parameter_events`` are recorded like any other topic.
 
+In a namespace (``--ros-args -r __ns:=/gu2``, with ``/clock`` remapped into it as the launcher
+does, :func:`kite_gu.ros.interface.namespace_args`) the recorder keeps to its ground unit: the
+topics under its namespace and the global ``/diagnostics``, ``/rosout``, ``/parameter_events``;
+in the root namespace every topic but another unit's (``kite_gu.ros.interface.in_unit``). Its
+clock is ``/clock`` as remapped. Relative names in ``topics`` and ``exclude`` are taken in the
+node's namespace.
+
 Parameters (read at start only)
 -------------------------------
 output : str
@@ -125,8 +132,8 @@ class RecorderNode(KiteNode):
     def __init__(self):
         super().__init__(NAME, sections=())
         output = declare(self, "output", "", "bag directory to create (must not exist) [path]")
-        self.wanted = {_abs(t) for t in declare(self, "topics", [], "topics to record; empty: all")}
-        self.excluded = {_abs(t) for t in declare(self, "exclude", [], "topics not to record")}
+        wanted = declare(self, "topics", [], "topics to record; empty: all of its ground unit")
+        excluded = declare(self, "exclude", [], "topics not to record")
         period = declare(self, "discovery_period", 0.2, "graph polling period [s] (wall)")
         compression = declare(self, "compression", "none", "MCAP chunk compression: none|zstd")
         self.time_source = declare(self, "time_source", "sim", "log time: sim (/clock) or wall")
@@ -136,6 +143,13 @@ class RecorderNode(KiteNode):
         names |= {"time_source", "depth", "chunk_period"}
         self.add_on_set_parameters_callback(read_only_guard(names))
 
+        try:
+            self.wanted = {self.resolve_topic_name(t, only_expand=True) for t in wanted}
+            self.excluded = {self.resolve_topic_name(t, only_expand=True) for t in excluded}
+        except Exception as exc:  # noqa: BLE001 - rclpy raises its own InvalidTopicNameException
+            raise SystemExit(self._fatal(f"topics / exclude: {exc}")) from None
+        self.namespace = self.get_namespace()
+        self.clock_topic = self.resolve_topic_name(itf.CLOCK)  # /clock as remapped
         if self.get_parameter("use_sim_time").value:
             raise SystemExit(self._fatal(f"{NAME} runs on the wall clock: do not set use_sim_time"))
         if compression not in ("none", "zstd"):
@@ -194,20 +208,23 @@ class RecorderNode(KiteNode):
 
     # ------------------------------------------------------------------------ discovery
     def _recorded(self, name: str) -> bool:
-        return (not self.wanted or name in self.wanted) and name not in self.excluded
+        if self.wanted:
+            return name in self.wanted and name not in self.excluded
+        own = name == self.clock_topic or (name != itf.CLOCK and itf.in_unit(name, self.namespace))
+        return own and name not in self.excluded
 
     def _discover(self) -> None:
         if self.writer is None:
             return
         graph = self.get_topic_names_and_types()
-        graph.sort(key=lambda nt: nt[0] != itf.CLOCK)  # the clock first: it stamps the rest
+        graph.sort(key=lambda nt: nt[0] != self.clock_topic)  # the clock first: it stamps the rest
         for name, types in graph:
             if name in self.skipped:
                 continue
             t = self.topics.get(name)
             if t is None:
                 record = self._recorded(name)
-                if record or (name == itf.CLOCK and self.sim):
+                if record or (name == self.clock_topic and self.sim):
                     self._add(name, types, record)
                 continue
             n = self.count_publishers(name)
@@ -277,7 +294,7 @@ class RecorderNode(KiteNode):
         sim = self.sim
         wall = time.time_ns
 
-        if t.name == itf.CLOCK:
+        if t.name == self.clock_topic:
 
             def on_clock(data: bytes) -> None:
                 t.count += 1
@@ -372,10 +389,6 @@ class RecorderNode(KiteNode):
             self.get_logger().info(text)
         else:  # after SIGINT/SIGTERM /rosout is gone: a node logger would complain
             print(f"[INFO] [{self.get_name()}]: {text}", file=sys.stderr, flush=True)
-
-
-def _abs(name: str) -> str:
-    return name if name.startswith("/") else "/" + name
 
 
 def main(args: list[str] | None = None) -> int:

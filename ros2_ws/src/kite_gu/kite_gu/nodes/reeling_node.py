@@ -51,8 +51,12 @@ class ReelingNode(KiteNode):
         self.declare_lockstep()
         self.reel = Reeling(self.params)
         self.phase = Phase.TRACTION
-        self.pub_cmd = self.create_publisher(JointState, itf.MAIN_DRUM_CMD, itf.STREAM_QOS)
-        self.pub_state = self.create_publisher(JointState, itf.REELING_STATE, itf.STREAM_QOS)
+        self.pub_cmd = self.create_publisher(
+            JointState, itf.relative(itf.MAIN_DRUM_CMD), itf.STREAM_QOS
+        )
+        self.pub_state = self.create_publisher(
+            JointState, itf.relative(itf.REELING_STATE), itf.STREAM_QOS
+        )
         # header.frame_id: this process as the command's source (sim_node arbitrates)
         self._cmd_wire = codecs.main_drum_cmd_wire(fastmsg.source_id(self.get_name()))
         self._state_wires = fastmsg.WireCache(codecs.reeling_state_wire)
@@ -70,13 +74,13 @@ class ReelingNode(KiteNode):
         self.watch_input(itf.DRUMS, self.params.control.supervisor.input_timeout_wall)
         # in lockstep, the drums once the command reaches the ground unit
         self._start_timer = connect.when_connected(
-            self, self.pub_cmd, itf.DRUMS, self._subscribe_inputs
+            self, self.pub_cmd, itf.relative(itf.DRUMS), self._subscribe_inputs
         )
 
     def _subscribe_inputs(self) -> None:
         self.create_subscription(
             JointState,
-            itf.DRUMS,
+            itf.relative(itf.DRUMS),
             self.guarded(self._on_drums),
             itf.STREAM_QOS,
             raw=True,

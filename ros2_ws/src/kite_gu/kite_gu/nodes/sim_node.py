@@ -130,12 +130,12 @@ class SimNode(KiteNode):
         # --- publishers
         q = itf.STREAM_QOS
         self.pub_clock = self.create_publisher(ClockMsg, itf.CLOCK, itf.CLOCK_QOS)
-        self.pub_angles = self.create_publisher(JointState, itf.LINE_ANGLES, q)
-        self.pub_drums = self.create_publisher(JointState, itf.DRUMS, q)
-        self.pub_wind = self.create_publisher(Vector3Stamped, itf.WIND, q)
-        self.pub_odom = self.create_publisher(Odometry, itf.SIM_ODOM, q)
-        self.pub_sim_wind = self.create_publisher(Vector3Stamped, itf.SIM_WIND, q)
-        self.pub_state = self.create_publisher(JointState, itf.SIM_STATE, q)
+        self.pub_angles = self.create_publisher(JointState, itf.relative(itf.LINE_ANGLES), q)
+        self.pub_drums = self.create_publisher(JointState, itf.relative(itf.DRUMS), q)
+        self.pub_wind = self.create_publisher(Vector3Stamped, itf.relative(itf.WIND), q)
+        self.pub_odom = self.create_publisher(Odometry, itf.relative(itf.SIM_ODOM), q)
+        self.pub_sim_wind = self.create_publisher(Vector3Stamped, itf.relative(itf.SIM_WIND), q)
+        self.pub_state = self.create_publisher(JointState, itf.relative(itf.SIM_STATE), q)
         # CDR templates patched in place (kite_gu.ros.codecs): building messages costs more
         # than the physics of a step
         self.w_clock = codecs.clock_wire()
@@ -159,7 +159,7 @@ class SimNode(KiteNode):
         for spec in COMMANDS:
             self.create_subscription(
                 JointState,
-                spec.topic,
+                itf.relative(spec.topic),
                 self.guarded(self._command_callback(spec)),
                 itf.STREAM_QOS,
                 raw=True,
@@ -231,7 +231,11 @@ class SimNode(KiteNode):
     # ------------------------------------------------------------------------------ loop
     def _ready(self) -> tuple[bool, str]:
         """Whether the graph is ready to start, else what is missing."""
-        missing = [t for t in (itf.STEERING_CMD, itf.MAIN_DRUM_CMD) if self.count_publishers(t) < 1]
+        missing = [
+            t
+            for t in (itf.STEERING_CMD, itf.MAIN_DRUM_CMD)
+            if self.count_publishers(itf.relative(t)) < 1
+        ]
         if missing:
             return False, "no publisher on " + ", ".join(missing)
         for pub in (self.pub_angles, self.pub_drums):
@@ -373,13 +377,20 @@ class SimNode(KiteNode):
 
     # ------------------------------------------------------------------------ diagnostics
     def _check_command_publishers(self) -> None:
-        """More than one publisher on a command topic: say which nodes (WARN)."""
+        """More than one publisher on a command topic: say which, by node name and the
+        writer's GID as the graph gives them (WARN). The commands themselves are told apart by
+        their source tag: rclpy's message info carries no publisher GID."""
         for topic in (itf.STEERING_CMD, itf.MAIN_DRUM_CMD):
-            infos = self.get_publishers_info_by_topic(topic)
+            infos = self.get_publishers_info_by_topic(itf.relative(topic))
             if len(infos) > 1:
-                nodes = sorted(f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos)
+                nodes = sorted(
+                    f"{i.node_namespace.rstrip('/')}/{i.node_name} (gid "
+                    f"{bytes(i.endpoint_gid).hex('.')})"
+                    for i in infos
+                )
+                name = self.resolve_topic_name(itf.relative(topic))
                 self.command_publishers_warning = (
-                    f"{len(infos)} publishers on {topic}: {', '.join(nodes)}"
+                    f"{len(infos)} publishers on {name}: {', '.join(nodes)}"
                 )
                 return
         self.command_publishers_warning = ""

@@ -72,10 +72,14 @@ class VizNode(KiteNode):
         self.state: list[float] | None = None
         self.phase = "unknown"
         self.published = 0
-        self.pub = self.create_publisher(MarkerArray, itf.VIZ_MARKERS, itf.VIZ_QOS)
-        self.create_subscription(JointState, itf.ESTIMATE, self._on_estimate, itf.STREAM_QOS)
-        self.create_subscription(JointState, itf.CONTROLLER_STATE, self._on_state, itf.STREAM_QOS)
-        self.create_subscription(String, itf.PHASE, self._on_phase, itf.LATCHED_QOS)
+        self.pub = self.create_publisher(MarkerArray, itf.relative(itf.VIZ_MARKERS), itf.VIZ_QOS)
+        self.create_subscription(
+            JointState, itf.relative(itf.ESTIMATE), self._on_estimate, itf.STREAM_QOS
+        )
+        self.create_subscription(
+            JointState, itf.relative(itf.CONTROLLER_STATE), self._on_state, itf.STREAM_QOS
+        )
+        self.create_subscription(String, itf.relative(itf.PHASE), self._on_phase, itf.LATCHED_QOS)
 
     def _on_state(self, msg: JointState) -> None:
         if len(msg.position) == len(itf.CONTROLLER_NAMES):

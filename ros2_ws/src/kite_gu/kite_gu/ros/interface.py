@@ -42,6 +42,31 @@ SIM_WIND = "/sim/wind"
 SIM_STATE = "/sim/state"
 VIZ_MARKERS = "/viz/markers"
 DIAGNOSTICS = "/diagnostics"
+ROSOUT = "/rosout"
+PARAMETER_EVENTS = "/parameter_events"
+GLOBAL_TOPICS = frozenset({CLOCK, DIAGNOSTICS, ROSOUT, PARAMETER_EVENTS})
+"""the topics that stay absolute: every other name above is the one a ground unit has in the
+root namespace, and the nodes use it relative (:func:`relative`), so ``--ros-args -r
+__ns:=/gu2`` moves the whole unit (``/gu2/gu/line_angles``, ...)"""
+GROUND_UNIT_TOPICS = (
+    LINE_ANGLES,
+    DRUMS,
+    WIND,
+    STEERING_CMD,
+    MAIN_DRUM_CMD,
+    PHASE,
+    CONTROLLER_STATE,
+    REEL_IN_SCALE,
+    REEL_IN_SPEED,
+    ESTIMATE,
+    ESTIMATED_WIND,
+    REELING_STATE,
+    SIM_ODOM,
+    SIM_WIND,
+    SIM_STATE,
+    VIZ_MARKERS,
+)
+"""the topics of one ground unit (moved with its namespace)"""
 
 LINE_ANGLE_NAMES = ("azimuth", "elevation")
 DRUM_NAMES = ("main", "left", "right")
@@ -105,6 +130,91 @@ SIM_STATE_NAMES = (
     "efficiency",  # C_L / C_D,eq
     "taut",  # 1.0 / 0.0
 )
+
+
+# ------------------------------------------------------------------------------ namespaces
+def relative(topic: str) -> str:
+    """The name a node creates ``topic`` under: relative to the node's namespace (``gu/drums``),
+    the :data:`GLOBAL_TOPICS` absolute."""
+    return topic if topic in GLOBAL_TOPICS else topic.lstrip("/")
+
+
+def check_namespace(namespace: str) -> str:
+    """``namespace`` as a fully qualified ROS namespace (``/gu2``; ``gu2`` gets its slash, ``/``
+    is the root), or ``ValueError`` saying what is wrong with it."""
+    ns = namespace.strip()
+    if not ns.startswith("/"):
+        ns = "/" + ns
+    if ns != "/":
+        ns = ns.rstrip("/")
+        for token in ns[1:].split("/"):
+            if not token or not (token[0].isalpha() or token[0] == "_"):
+                raise ValueError(
+                    f"namespace {namespace!r}: each part must start with a letter or '_'"
+                )
+            if not all(c.isalnum() or c == "_" for c in token):
+                raise ValueError(
+                    f"namespace {namespace!r}: only letters, digits, '_' and '/' are allowed"
+                )
+    return ns
+
+
+def qualified(topic: str, namespace: str = "/") -> str:
+    """The graph name of ``topic`` (a name of this contract) for a ground unit under
+    ``namespace``: its own topics and its ``/clock`` under the namespace (a namespaced graph's
+    nodes are started with :func:`namespace_args`, which remaps ``/clock`` into it, so two
+    simulated units keep their clocks apart), ``/diagnostics``, ``/rosout`` and
+    ``/parameter_events`` as they are."""
+    if namespace == "/" or (topic in GLOBAL_TOPICS and topic != CLOCK):
+        return topic
+    return namespace + topic
+
+
+def namespace_args(namespace: str) -> list[str]:
+    """The ``--ros-args`` that put a node into the ground unit under ``namespace`` (none for
+    the root): ``-r __ns:=NS -r /clock:=NS/clock``."""
+    if namespace == "/":
+        return []
+    return ["-r", f"__ns:={namespace}", "-r", f"{CLOCK}:={qualified(CLOCK, namespace)}"]
+
+
+def status_name(node: str, namespace: str = "/") -> str:
+    """The name of node ``node``'s status on ``/diagnostics``: ``kite_gu`` and the node's fully
+    qualified name (``kite_gu/sim_node``, ``kite_gu/gu2/sim_node``), so the units sharing the
+    global topic stay apart."""
+    return "kite_gu" + (namespace.rstrip("/") + "/" + node)
+
+
+def unit_namespace(topic: str) -> str | None:
+    """The namespace of the ground unit graph topic ``topic`` belongs to (``/`` for
+    ``/gu/drums``, ``/gu2`` for ``/gu2/gu/drums`` and ``/gu2/clock``), ``None`` for any other
+    topic (the global ones, a user's own)."""
+    for name in (*GROUND_UNIT_TOPICS, CLOCK):
+        if topic == name:
+            return "/"
+        if topic.endswith(name) and topic.startswith("/") and len(topic) > len(name):
+            return topic[: -len(name)]
+    return None
+
+
+def in_unit(topic: str, namespace: str = "/") -> bool:
+    """Whether graph topic ``topic`` is one a recorder of the unit under ``namespace`` takes:
+    the global ones, everything under the namespace; in the root every topic but another
+    unit's (one of :data:`GROUND_UNIT_TOPICS` or a ``/clock`` under a namespace)."""
+    if topic in GLOBAL_TOPICS and topic != CLOCK:
+        return True
+    if namespace == "/":
+        return unit_namespace(topic) in (None, "/")
+    return topic.startswith(namespace + "/")
+
+
+def local_name(topic: str, namespace: str = "/") -> str:
+    """The contract name of graph topic ``topic`` of the unit under ``namespace`` (the
+    namespace taken off: ``/gu2/gu/drums`` -> ``/gu/drums``); other topics as they are."""
+    if namespace != "/" and topic.startswith(namespace + "/"):
+        return topic[len(namespace) :]
+    return topic
+
 
 # ----------------------------------------------------------------------------- parameters
 #: the SystemParams sections each node declares as ROS parameters (``section.leaf`` names;

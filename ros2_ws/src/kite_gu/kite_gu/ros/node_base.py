@@ -199,9 +199,15 @@ class KiteNode(Node):
             follow.add(step)
             on_step()
 
-        self.create_subscription(String, itf.PHASE, self.guarded(on_phase), itf.LATCHED_QOS)
         self.create_subscription(
-            JointState, itf.CONTROLLER_STATE, self.guarded(on_state), itf.STREAM_QOS, raw=True
+            String, itf.relative(itf.PHASE), self.guarded(on_phase), itf.LATCHED_QOS
+        )
+        self.create_subscription(
+            JointState,
+            itf.relative(itf.CONTROLLER_STATE),
+            self.guarded(on_state),
+            itf.STREAM_QOS,
+            raw=True,
         )
         return follow
 
@@ -252,7 +258,7 @@ class KiteNode(Node):
         arr.header.stamp = self.get_clock().now().to_msg()
         st = DiagnosticStatus(
             level=_level_byte(self.diag_level),
-            name=f"kite_gu/{self.get_name()}",
+            name=itf.status_name(self.get_name(), self.get_namespace()),
             message=self.diag_message,
             hardware_id="kite_gu",
         )
