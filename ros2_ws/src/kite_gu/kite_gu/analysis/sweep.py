@@ -22,6 +22,9 @@ item gets no ``on_result``, the bar is not closed, and the items not yet done ar
 ``fn`` and the items must pickle with ``cloudpickle``: what an importable module defines goes
 by name (the workers import ``kite_gu``), what ``__main__`` defines (``python -m
 kite_gu.apps.envelope``) by value.
+
+:func:`sweep_session` keeps one cluster for several sweeps in a row (the optimizer's
+generations, :mod:`kite_gu.optimize.search`).
 """
 
 from __future__ import annotations
@@ -49,38 +52,58 @@ def run_sweep(
     scheduler: str | None = None,
 ) -> None:
     """``fn(item)`` for each of ``items``; see the module's doc for where and how."""
-    if not items or (scheduler is None and jobs <= 1):  # no cluster for nothing
-        for i, item in enumerate(items):
-            on_result(i, fn(item))
-        bar.close()
+    if not items:
+        _serial(fn, items, on_result, bar)
+        return
+    with sweep_session(jobs, scheduler) as run:
+        run(fn, items, on_result, bar)
+
+
+@contextlib.contextmanager
+def sweep_session(jobs: int, scheduler: str | None = None) -> Iterator[Callable[..., None]]:
+    """One cluster for several sweeps in a row (an optimizer's generations): yields
+    ``run(fn, items, on_result, bar)``, each call as :func:`run_sweep` on the same cluster (or
+    in this process, in order, for ``jobs <= 1`` and no ``scheduler``)."""
+    if scheduler is None and jobs <= 1:
+        yield _serial
         return
     import distributed  # here: the serial path and importers of this module need no Dask
 
     with _client(distributed, jobs, scheduler) as client, client.as_current():
         # as_current: distributed.wait below uses this client even if the caller has others
-        tag = uuid.uuid4().hex[:8]
-        # One callable per item (the item bound in a partial): Dask then passes it through
-        # as it is, instead of looking into tuples/lists/dicts of arguments for tasks.
-        futures = [
-            client.submit(functools.partial(fn, item), key=f"sweep-{tag}-{i}", pure=False)
-            for i, item in enumerate(items)
-        ]
-        index = {f.key: i for i, f in enumerate(futures)}
-        pending = set(futures)
-        try:
-            while pending:
-                try:
-                    finished, pending = distributed.wait(
-                        pending, timeout=REFRESH, return_when="FIRST_COMPLETED"
-                    )
-                except distributed.TimeoutError:
-                    bar.refresh()
-                    continue
-                for fut in finished:
-                    on_result(index[fut.key], fut.result())
-        except BaseException:
-            client.cancel(list(pending))
-            raise
+        yield functools.partial(_on_cluster, distributed, client)
+
+
+def _serial(fn, items, on_result, bar) -> None:
+    for i, item in enumerate(items):
+        on_result(i, fn(item))
+    bar.close()
+
+
+def _on_cluster(distributed, client, fn, items, on_result, bar) -> None:
+    tag = uuid.uuid4().hex[:8]
+    # One callable per item (the item bound in a partial): Dask then passes it through as it
+    # is, instead of looking into tuples/lists/dicts of arguments for tasks.
+    futures = [
+        client.submit(functools.partial(fn, item), key=f"sweep-{tag}-{i}", pure=False)
+        for i, item in enumerate(items)
+    ]
+    index = {f.key: i for i, f in enumerate(futures)}
+    pending = set(futures)
+    try:
+        while pending:
+            try:
+                finished, pending = distributed.wait(
+                    pending, timeout=REFRESH, return_when="FIRST_COMPLETED"
+                )
+            except distributed.TimeoutError:
+                bar.refresh()
+                continue
+            for fut in finished:
+                on_result(index[fut.key], fut.result())
+    except BaseException:
+        client.cancel(list(pending))
+        raise
     bar.close()
 
 
