@@ -40,6 +40,7 @@ KEYS = {
     "cvxpy": "python3-cvxpy-pip",
     "distributed": None,  # no rosdep key: requirements.txt, named in package.xml
     "foxglove": None,  # foxglove-sdk: the same
+    "cma": None,  # the same
     "compression": None,  # compression.zstd: the standard library from Python 3.14
 }
 

@@ -37,6 +37,7 @@
        key: pip install distributed==2026.8.0 (requirements.txt) -->
   <!-- The Foxglove Python SDK (foxglove_bridge) has none either: pip install
        foxglove-sdk==0.30.3 (requirements.txt) -->
+  <!-- CMA-ES (kite_gu.optimize) has none either: pip install cma==4.6.0 (requirements.txt) -->
 
   <test_depend>python3-pytest</test_depend>
 

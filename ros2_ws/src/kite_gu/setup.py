@@ -39,6 +39,7 @@ setup(
             "bag_metrics = kite_gu.apps.bag_metrics:main",
             "analyze = kite_gu.apps.analyze:main",
             "envelope = kite_gu.apps.envelope:main",
+            "optimize = kite_gu.apps.optimize:main",
             "certify = kite_gu.apps.certify:main",
             "compare_runs = kite_gu.apps.compare_runs:main",
             "container = kite_gu.apps.container:main",

@@ -85,8 +85,8 @@ controller_node:
       supervisor: {max_length: 150.0, min_length: 50.0, cycles: 3, min_elevation: 0.15, recovery_margin: 0.1,
         max_elevation: 1.35, overfly_azimuth: 2.2, overfly_stop_azimuth: 2.5, safe_elevation: 1.1, estimate_timeout: 0.5,
         input_timeout_wall: 1.0}
-      reeling: {traction_coefficient: 0.0, torque_min: 20.0, torque_max: 400.0, retraction_mode: speed,
-        retraction_speed: -2.5, reel_in_schedule: wind, reel_in_margin: 0.8, max_static_azimuth: 1.9,
+      reeling: {traction_coefficient: 0.0, traction_torque_factor: 1.0, torque_min: 20.0, torque_max: 400.0,
+        retraction_mode: speed, retraction_speed: -2.5, reel_in_schedule: wind, reel_in_margin: 0.8, max_static_azimuth: 1.9,
         min_reel_in_speed: 0.5, transition_speed: 0.0, controller_wait_wall: 0.5, overfly_release_force: 60.0,
         retraction_torque: 30.0, speed_gain: 400.0, acceleration: 1.0, torque_rate: 400.0}
 reeling_node:
@@ -122,7 +122,7 @@ reeling_node:
       supervisor: {max_length: 150.0, min_length: 50.0, cycles: 3, min_elevation: 0.15, recovery_margin: 0.1,
         max_elevation: 1.35, overfly_azimuth: 2.2, overfly_stop_azimuth: 2.5, safe_elevation: 1.1, estimate_timeout: 0.5,
         input_timeout_wall: 1.0}
-      reeling: {traction_coefficient: 0.0, torque_min: 20.0, torque_max: 400.0, retraction_mode: speed,
-        retraction_speed: -2.5, reel_in_schedule: wind, reel_in_margin: 0.8, max_static_azimuth: 1.9,
+      reeling: {traction_coefficient: 0.0, traction_torque_factor: 1.0, torque_min: 20.0, torque_max: 400.0,
+        retraction_mode: speed, retraction_speed: -2.5, reel_in_schedule: wind, reel_in_margin: 0.8, max_static_azimuth: 1.9,
         min_reel_in_speed: 0.5, transition_speed: 0.0, controller_wait_wall: 0.5, overfly_release_force: 60.0,
         retraction_torque: 30.0, speed_gain: 400.0, acceleration: 1.0, torque_rate: 400.0}

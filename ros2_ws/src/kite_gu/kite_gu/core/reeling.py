@@ -122,7 +122,7 @@ class Reeling:
         if phase == TRACTION:
             mode = "optimal"
             self.speed_ref = speed
-            raw = optimal_torque(self.ccal, self.r_d, speed)
+            raw = rp.traction_torque_factor * optimal_torque(self.ccal, self.r_d, speed)
             raw = min(max(raw, rp.torque_min), rp.torque_max)
         elif phase == RETRACTION and rp.retraction_mode == "torque":
             mode = "constant_torque"

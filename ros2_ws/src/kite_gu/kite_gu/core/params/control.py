@@ -114,6 +114,16 @@ class ReelingParams:
         "Ccal of eqn:T_mot_opt; 0 = from the estimator's C_L, E_eq, A and rho (eqn:CWTFmodel)",
         0.0,
     )
+    traction_torque_factor: float = param(
+        1.0,
+        "-",
+        "factor on the traction torque of eqn:T_mot_opt (1: the law, reel-out near a third of "
+        "the radial wind; above 1 the drum brakes harder and reels out slower): a decision "
+        "variable of the power-cycle optimization (docs/optimization.md)",
+        0.05,
+        10.0,
+        source="paper's law at 1",
+    )
     torque_min: float = param(
         20.0,
         "N m",

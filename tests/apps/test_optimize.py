@@ -1,0 +1,215 @@
+"""The power-cycle optimization (kite_gu.optimize): the variables and their bounds, the
+objective on hand-checked cases, a tiny search on a local cluster of two workers that improves
+on its start, the journal's resume, and the command line's refusals."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kite_gu import scenario
+from kite_gu.core.errors import ConfigError
+from kite_gu.core.metrics import CycleMetrics
+from kite_gu.core.params import SystemParams
+from kite_gu.optimize import objective as obj
+from kite_gu.optimize import search
+from kite_gu.optimize import variables as var
+
+
+def _cycle(k: int, start: float, end: float, net: float, complete: bool = True) -> CycleMetrics:
+    """A cycle with what the objective reads (the rest NaN)."""
+    names = [f.name for f in dataclasses.fields(CycleMetrics)]
+    values = dict.fromkeys(names, math.nan)
+    values.update(cycle=k, start=start, end=end, complete=complete, net_energy=net)
+    return CycleMetrics(**values)
+
+
+# ------------------------------------------------------------------------------- variables
+def test_the_bounds_lie_in_the_parameters_ranges_and_hold_the_defaults():
+    var.check_bounds()
+    x = var.values(SystemParams())
+    u = var.encode(x)
+    assert np.all((u >= 0.0) & (u <= 1.0)), dict(
+        zip([v.name for v in var.VARIABLES], u, strict=True)
+    )
+    assert np.allclose(var.decode(u), x)
+    assert var.apply(SystemParams(), x) == SystemParams()  # the defaults put back are the same
+    assert all(v.path.startswith("control.") for v in var.VARIABLES)  # the ground unit's only
+
+
+def test_a_setting_outside_its_bounds_is_refused_naming_the_variable():
+    x = var.values(SystemParams())
+    x[0] = 9.0
+    with pytest.raises(ConfigError, match="reel_out_factor = 9.0 outside its bounds"):
+        var.apply(SystemParams(), x)
+    with pytest.raises(ConfigError, match="expected 8 settings"):
+        var.apply(SystemParams(), x[:3])
+
+
+def test_the_line_range_coupling():
+    x = var.values(SystemParams())
+    by = {v.name: i for i, v in enumerate(var.VARIABLES)}
+    assert var.coupling(x) == {"line_range": 0.0}  # 50 -> 150 m
+    x[by["min_length"]], x[by["max_length"]] = 80.0, 95.0  # 15 m of 30
+    assert var.coupling(x) == {"line_range": pytest.approx(0.5)}
+
+
+def test_the_reel_out_factor_scales_the_traction_torque():
+    from kite_gu.core.params import replace_path
+    from kite_gu.core.reeling import Reeling
+
+    base = SystemParams()
+    twice = replace_path(base, "control.reeling.traction_torque_factor", 2.0)
+    # 1.5 m/s of reel-out: the law's torque (above torque_min, below torque_max) doubles
+    a = Reeling(base).update(0.0, "traction", 1.5, 500.0).torque
+    b = Reeling(twice).update(0.0, "traction", 1.5, 500.0).torque
+    assert base.control.reeling.torque_min < a < base.control.reeling.torque_max / 2
+    assert b == pytest.approx(2.0 * a, rel=1e-12)
+
+
+# ------------------------------------------------------------------------------- objective
+def test_the_power_is_the_complete_cycles_net_energy_over_their_time():
+    cycles = [
+        _cycle(1, 0.0, 100.0, 30e3),
+        _cycle(2, 100.0, 220.0, 30e3),
+        _cycle(3, 220, 240, 9e9, False),
+    ]
+    assert obj.cycle_energy(cycles) == (60e3, 220.0, 2)
+    rows = [
+        {"energy": 60e3, "duration": 220.0, "violations": {"complete": 0.0}},
+        {"energy": 20e3, "duration": 180.0, "violations": {"complete": 0.0}},
+    ]
+    e = obj.combine((1.0,), rows)
+    assert e.power == pytest.approx(80e3 / 400.0)  # pooled: 200 W, not the mean of the rates
+    assert e.feasible and e.score == pytest.approx(-200.0)
+    rows[1]["violations"] = {"complete": 0.5, "slack": 0.25}
+    bad = obj.combine((1.0,), rows)
+    assert not bad.feasible and bad.score == pytest.approx(obj.PENALTY * 1.75)
+    assert bad.why() == "complete 0.5, slack 0.25"
+    assert bad.score > -1e4  # worse than any feasible power
+
+
+def test_the_constraints_of_a_hand_made_run():
+    p = SystemParams()
+    n = 1000  # 10 s at 100 Hz
+    t = np.arange(n) * 0.01
+    series = {
+        "t": t,
+        "theta": np.full(n, 0.5),
+        "motor_torque": np.full(n, 100.0),
+        "power": np.full(n, 2000.0),
+        "force": np.full(n, 500.0),
+    }
+    cycles = [_cycle(1, 0.0, 10.0, 1e3)]
+    v = obj.violations(series, cycles, 1, p)
+    assert v == {
+        "complete": 0.0,
+        "min_elevation": 0.0,
+        "torque": 0.0,
+        "power": 0.0,
+        "slack": 0.0,
+    }
+    series["theta"][500] = 0.2  # 0.05 rad under the envelope's 0.25
+    series["motor_torque"][600] = 1.5 * p.main_drum.torque_max
+    series["power"][700] = -1.2 * p.main_drum.power_max  # the limit holds both ways
+    series["force"][100:350] = 0.0  # 2.5 s slack, 1 s allowed per cycle
+    v = obj.violations(series, cycles, 2, p)  # two wanted, one flown
+    assert v["complete"] == pytest.approx(0.5)
+    assert v["min_elevation"] == pytest.approx(0.05 / 0.25)
+    assert v["torque"] == pytest.approx(0.5)
+    assert v["power"] == pytest.approx(0.2)
+    assert v["slack"] == pytest.approx((2.5 - 2.0) / 2.0)  # two cycles wanted: 2 s allowed
+
+
+# ------------------------------------------------------------------------------ the search
+#: a cheap search: two variables, one short cycle (50 -> 80 m), no turbulence, a poor start
+TINY_VARS = (var.VARIABLES[0], var.VARIABLES[1])  # reel_out_factor, target_elevation
+
+
+def _tiny(generations: int) -> search.Setup:
+    base = scenario.build(
+        None, ("control.supervisor.max_length=80",), wind_speed=5.0, cycles=1
+    ).params
+    return search.Setup(base, (1,), generations, 4, sigma0=0.3, x0=(0.4, 0.5), variables=TINY_VARS)
+
+
+@pytest.fixture(scope="module")
+def on_cluster(tmp_path_factory):
+    """Two generations on a local Dask cluster of two workers."""
+    path = tmp_path_factory.mktemp("opt") / "journal.jsonl"
+    return path, search.optimize(_tiny(2), path, jobs=2)
+
+
+def test_a_tiny_search_on_two_workers_improves_on_its_start(on_cluster):
+    _, res = on_cluster
+    assert res.start.feasible, res.start.why()
+    assert res.best.feasible
+    assert res.best.power > res.start.power + 1.0, (res.start.power, res.best.power)
+    assert res.flown == 1 + 2 * 4 and res.reused == 0
+    assert res.best.x != res.start.x
+
+
+def test_a_search_resumed_from_its_journal_ends_where_an_uninterrupted_one_does(
+    on_cluster, tmp_path
+):
+    path, whole = on_cluster
+    journal = tmp_path / "journal.jsonl"
+    first = search.optimize(_tiny(1), journal, jobs=1)  # in this process: the same numbers
+    assert first.flown == 5
+    again = search.optimize(_tiny(2), journal, jobs=1)
+    assert again.reused == 5 and again.flown == 4  # only generation 2 flown
+    assert again.best.x == whole.best.x and again.best.power == whole.best.power
+    rows = [json.loads(line) for line in journal.read_text().splitlines()[1:]]
+    assert len(rows) == 9 and {r["generation"] for r in rows} == {0, 1, 2}
+    # a journal cut in the middle of its last line: that seed is flown again
+    text = journal.read_text()
+    journal.write_text(text[: text.rstrip("\n").rfind("\n") + 20])
+    cut = search.optimize(_tiny(2), journal, jobs=1)
+    assert cut.flown == 1 and cut.best.x == whole.best.x
+
+
+def test_a_journal_of_another_search_is_refused(on_cluster):
+    path, _ = on_cluster
+    other = _tiny(2)
+    other = search.Setup(other.base, (1, 2), 2, 4, sigma0=0.3, x0=(0.4, 0.5), variables=TINY_VARS)
+    with pytest.raises(ConfigError, match=r"journal of another search \(seeds differ\)"):
+        search.optimize(other, path, jobs=1)
+
+
+# ---------------------------------------------------------------------------- command line
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "kite_gu.apps.optimize", *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+@pytest.mark.parametrize(
+    ("args", "why"),
+    [
+        ((), "--wind-speed"),
+        (("--wind-speed", "x"), "expected a number"),
+        (("--wind-speed", "5", "--seeds", "0"), "expected an integer >= 1"),
+        (("--wind-speed", "5", "--turbulence", "-1"), "--turbulence: expected >= 0"),
+        (("--wind-speed", "5", "--set", "control.theta_ref=3"), "control.theta_ref"),
+        (("--wind-speed", "5", "--sigma0", "2"), "sigma0 must be in"),
+    ],
+)
+def test_bad_options_are_refused_with_exit_2(args, why):
+    p = _cli(*args)
+    assert p.returncode == 2 and why in p.stderr, p.stderr
+
+
+def test_an_out_directory_holding_something_else_is_refused(tmp_path: Path):
+    (tmp_path / "bag").mkdir()
+    p = _cli("--wind-speed", "5", "--out", str(tmp_path))
+    assert p.returncode == 2 and "holds no journal" in p.stderr, p.stderr
