@@ -19,3 +19,12 @@ def test_packaged_default_parameter_file_loads_to_the_defaults():
     assert load_params(ROOT / "ros2_ws" / "src" / "kite_gu" / "config" / "system.yaml") == (
         SystemParams()
     )
+
+
+def test_the_optimization_doc_lists_the_decision_variables_as_the_code_has_them():
+    from kite_gu.optimize.variables import table
+
+    assert table() in (ROOT / "docs" / "optimization.md").read_text(), (
+        "docs/optimization.md: the variables table is stale; paste "
+        "`python -c 'from kite_gu.optimize.variables import table; print(table())'`"
+    )

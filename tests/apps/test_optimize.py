@@ -175,6 +175,16 @@ def test_a_search_resumed_from_its_journal_ends_where_an_uninterrupted_one_does(
     assert cut.flown == 1 and cut.best.x == whole.best.x
 
 
+def test_the_start_and_the_best_flown_on_seeds_the_search_did_not_use(on_cluster):
+    _, res = on_cluster
+    setup = _tiny(2)
+    start, best = search.held_out(setup, [res.start.x, res.best.x], (2,), jobs=1)
+    assert [r["seed"] for r in start.rows] == [2] and best.x == res.best.x
+    assert best.feasible and best.power > start.power  # no turbulence: seed 2 is noise only
+    with pytest.raises(ConfigError, match=r"held-out seeds \[1\] were used"):
+        search.held_out(setup, [res.best.x], (1, 2), jobs=1)
+
+
 def test_a_journal_of_another_search_is_refused(on_cluster):
     path, _ = on_cluster
     other = _tiny(2)

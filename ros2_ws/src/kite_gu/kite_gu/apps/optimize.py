@@ -96,6 +96,14 @@ def parser() -> argparse.ArgumentParser:
     )
     ap.add_argument("--cma-seed", type=_positive_int, default=1, help="the search's seed (1)")
     ap.add_argument(
+        "--held-out",
+        type=int,
+        default=5,
+        metavar="K",
+        help="then fly the start and the best on K seeds the search did not use (N+1..N+K; "
+        "default 5, 0: none)",
+    )
+    ap.add_argument(
         "--jobs",
         type=_positive_int,
         default=os.cpu_count() or 1,
@@ -145,6 +153,8 @@ def _summary(e: obj.Evaluation) -> dict:
                 "power": r["energy"] / r["duration"] if r["duration"] > 0 else math.nan,
                 "cycles": r["cycles"],
                 "ended": r["ended"],
+                "violations": {k: v for k, v in r["violations"].items() if v > 0.0},
+                "min_elevation": r.get("min_elevation", math.nan),
             }
             for r in e.rows
         ],
@@ -154,6 +164,8 @@ def _summary(e: obj.Evaluation) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = parser()
     args = ap.parse_args(argv)
+    if args.held_out < 0:
+        ap.error(f"--held-out: expected an integer >= 0, got {args.held_out}")
     try:
         setup = setup_of(args)
         if args.out is not None and args.out.exists() and not (args.out / "journal.jsonl").exists():
@@ -168,6 +180,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{ap.prog}: error: {exc}", file=sys.stderr)
         return 2
     wall = time.perf_counter() - t0
+    held: list[obj.Evaluation] = []
+    if args.held_out > 0:
+        seeds = tuple(range(args.seeds + 1, args.seeds + 1 + args.held_out))
+        held = search.held_out(
+            setup, [res.start.x, res.best.x], seeds, jobs=args.jobs, scheduler=args.scheduler
+        )
     report = {
         "wind_speed": args.wind_speed,
         "turbulence": args.turbulence,
@@ -178,6 +196,11 @@ def main(argv: list[str] | None = None) -> int:
         "start": _summary(res.start),
         "best": _summary(res.best),
         "improvement_w": search.improvement(res),
+        "held_out": {
+            "seeds": list(range(args.seeds + 1, args.seeds + 1 + args.held_out)),
+            "start": _summary(held[0]) if held else None,
+            "best": _summary(held[1]) if held else None,
+        },
         "flown": res.flown,
         "from_journal": res.reused,
         "wall_time_s": wall,
@@ -191,6 +214,13 @@ def main(argv: list[str] | None = None) -> int:
         f"best {best.power:.1f} W ({'feasible' if best.feasible else best.why()}); "
         f"{res.flown} flights, {res.reused} from the journal, {wall:.0f} s"
     )
+    if held:
+        hs, hb = held
+        _say(
+            f"held-out seeds {report['held_out']['seeds']}: start {hs.power:.1f} W "
+            f"({'feasible' if hs.feasible else hs.why()}), best {hb.power:.1f} W "
+            f"({'feasible' if hb.feasible else hb.why()})"
+        )
     for v, xi in zip(var.VARIABLES, best.x, strict=True):
         print(f"  {v.name:22s} {v.path:42s} {xi:9.4f}")
     _say(f"{out / 'best.json'}, {out / 'best.params.yaml'}, {out / 'journal.jsonl'}")

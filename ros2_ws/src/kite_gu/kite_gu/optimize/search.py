@@ -228,6 +228,35 @@ def optimize(
     return Result(start, best, history, counts["flown"], counts["reused"])
 
 
+def held_out(
+    setup: Setup,
+    xs: Sequence[Sequence[float]],
+    seeds: Sequence[int],
+    jobs: int = 2,
+    scheduler: str | None = None,
+) -> list[obj.Evaluation]:
+    """Settings ``xs`` flown on ``seeds`` the search did not use (not journalled): how the
+    found setting does on gust patterns it was not tuned to."""
+    from kite_gu.analysis.progress import Progress
+    from kite_gu.analysis.sweep import sweep_session
+
+    if used := sorted(set(seeds) & set(setup.seeds)):
+        raise ConfigError(f"held-out seeds {used} were used by the search")
+    xs = [tuple(float(v) for v in x) for x in xs]
+    jobs_ = [obj.Job(setup.base, x, s, setup.variables) for x in xs for s in seeds]
+    rows: dict[int, dict[str, Any]] = {}
+    bar = Progress(len(jobs_), len(jobs_), prefix="[optimize] held-out seeds: ")
+
+    def done(i: int, row: dict[str, Any]) -> None:
+        rows[i] = row
+        bar.advance(1.0, f"seed {row['seed']}, {row['wall_s']:.1f} s")
+
+    with sweep_session(jobs, scheduler) as run:
+        run(obj.fly, jobs_, done, bar)
+    n = len(seeds)
+    return [obj.combine(x, [rows[k * n + j] for j in range(n)]) for k, x in enumerate(xs)]
+
+
 def improvement(result: Result) -> float:
     """[W] how much the best setting nets over the start (NaN if either is infeasible)."""
     if not (result.best.feasible and result.start.feasible):

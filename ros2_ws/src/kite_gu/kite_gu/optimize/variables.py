@@ -1,8 +1,9 @@
 """The decision variables of the power-cycle optimization and their bounds.
 
 Each variable is one parameter of the ground unit's controllers (never of the simulated world:
-what is optimized is what a real ground unit can set), bounded by the hardware and by what the
-loop was shown to fly (docs/optimization.md gives each bound's reason). The optimizer works on
+what is optimized is what a real ground unit can set), with bounds (docs/optimization.md and
+:func:`table` give each bound's reason; the hardware's torque and power limits are constraints
+of the objective, not bounds). The optimizer works on
 the unit cube: :func:`encode` and :func:`decode` map a settings vector to ``[0, 1]^n`` and back;
 :func:`apply` puts a settings vector into a :class:`SystemParams` and validates the whole.
 
@@ -37,8 +38,7 @@ class Variable:
 
 
 MIN_LINE_RANGE = 30.0
-"""[m] the traction reels out at least this much line (max_length - min_length): below it a
-cycle is mostly transition and retraction"""
+"""[m] the traction reels out at least this much line (max_length - min_length; chosen)"""
 MAX_LINE_LENGTH = 200.0
 """[m] the drum's line capacity assumed here (the paper's prototype flies 50-150 m)"""
 
@@ -48,61 +48,61 @@ VARIABLES: tuple[Variable, ...] = (
         "control.reeling.traction_torque_factor",
         0.4,
         2.5,
-        "factor on eqn:T_mot_opt; the torque stays within control.reeling.torque_max anyway",
+        "chosen about the law (1); whatever the factor, the torque stays within "
+        "control.reeling.torque_max (below the drum's main_drum.torque_max)",
     ),
     Variable(
         "target_elevation",
         "control.traction.target_elevation",
         0.3,
         0.8,
-        "the eights' height at 50 m of line: below 0.3 rad they sag under the envelope's "
-        "minimum elevation (0.25 rad), above 0.8 rad little of the window's power is left",
+        "chosen about the default 0.5 rad; the envelope's minimum elevation (0.25 rad) is a "
+        "constraint, not a bound",
     ),
     Variable(
         "eight_width",
         "control.traction.target_azimuth",
         0.15,
         0.6,
-        "half the figure-eight's width in azimuth; narrower turns cannot be flown at the "
-        "steering rate limit, wider ones leave the power zone",
+        "half the figure-eight's width in azimuth; chosen about the default 0.3 rad (the "
+        "reference group's public simulator)",
     ),
     Variable(
         "min_length",
         "control.supervisor.min_length",
         30.0,
         90.0,
-        "retraction ends here; below 30 m the relaunch has no room to climb",
+        "chosen about the paper's 50 m",
     ),
     Variable(
         "max_length",
         "control.supervisor.max_length",
         80.0,
         MAX_LINE_LENGTH,
-        "traction ends here; at most the drum's line capacity",
+        "up to the drum's assumed line capacity (200 m; the paper's prototype flies 50-150 m)",
     ),
     Variable(
         "reel_in_speed",
         "control.reeling.retraction_speed",
         -6.0,
         -0.5,
-        "requested retraction reel-out speed [m/s] (< 0: in); the supervisor flies it or slower "
-        "(reel_in_schedule), control.reeling.min_reel_in_speed at the slow end",
+        "the requested retraction speed (< 0: in), flown or slower (reel_in_schedule); "
+        "0.5 m/s is control.reeling.min_reel_in_speed, 6 m/s chosen",
     ),
     Variable(
         "theta_ref",
         "control.theta_ref",
         0.7,
         1.3,
-        "retraction elevation; below 0.7 rad the parked wing still pulls hard, above 1.3 rad "
-        "it nears the supervisor's max_elevation (1.35 rad)",
+        "chosen about the paper's 1 rad, below the supervisor's max_elevation (1.35 rad)",
     ),
     Variable(
         "reel_in_full_azimuth",
         "control.transition.reel_in_full_azimuth",
         0.6,
         2.0,
-        "the transition's reel-in ramp reaches the retraction speed at this angle from the wind "
-        "(it starts at control.transition.reel_in_start_azimuth, 0.3 rad)",
+        "where the transition's reel-in ramp reaches the retraction speed (it starts at "
+        "control.transition.reel_in_start_azimuth, 0.3 rad); chosen about the default 1.4 rad",
     ),
 )
 
@@ -190,3 +190,18 @@ def apply(
 def as_dict(x: Sequence[float], variables: Sequence[Variable] = VARIABLES) -> dict[str, float]:
     """``{parameter path: value}`` of a settings vector."""
     return {v.path: float(xi) for v, xi in zip(variables, x, strict=True)}
+
+
+def table(variables: Sequence[Variable] = VARIABLES) -> str:
+    """The variables as a Markdown table (docs/optimization.md holds it; a test checks)."""
+    rows = ["| variable | parameter | lower | upper | default | why these bounds |"]
+    rows.append("|---|---|---|---|---|---|")
+    x0 = values(SystemParams(), variables)
+    for v, d in zip(variables, x0, strict=True):
+        unit = field_meta(v.path).get("unit", "")
+        unit = "" if unit in ("", "-") else f" {unit}"
+        rows.append(
+            f"| `{v.name}` | `{v.path}` | {v.lower:g}{unit} | {v.upper:g}{unit} | {d:g}{unit} "
+            f"| {v.why} |"
+        )
+    return "\n".join(rows) + "\n"
