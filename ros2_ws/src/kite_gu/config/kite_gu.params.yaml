@@ -39,6 +39,7 @@ sim_node:
       viewer_rate: 0.0
       startup_timeout: 20.0
       startup_subscribers: 0
+      startup_clock_subscribers: 0
       duration: 0.0
       command_source_timeout: 1.0
       initial: {theta: 0.5, phi: 0.0, r: 50.0, theta_dot: 0.0, phi_dot: 0.0, r_dot: 0.0, delta: 0.0}

@@ -300,18 +300,22 @@ def run(
             )
         # sim_node waits for the command publishers and for the subscribers of its streams
         # (estimator, reeling, recorder) before the first step, so nothing is lost at the start
-        # (without the recorder: nothing to wait for beyond its inputs' subscribers)
+        # (without the recorder: nothing to wait for beyond its inputs' subscribers), and for
+        # the /clock subscriptions of the monitor (made here, before sim_node starts, so a
+        # process fault at t is carried out at t even in a run of a few wall seconds) and of
+        # the nodes on sim time (the controller; with --compose the container's three)
         want = 3 if opts.record else 0
+        clocks = 1 + (len(topology.CONTAINED) if opts.compose else 1)
         sim_args = [
             "-p",
             f"config:={out / 'params.yaml'}",
             "-p",
             f"sim.startup_subscribers:={want}",
+            "-p",
+            f"sim.startup_clock_subscribers:={clocks}",
         ]
-        g.start_node("sim_node", sim_args)
         faults = ProcessFaults(list(sc.process_faults), g) if sc.process_faults else None
         tick = (lambda: on_tick(g)) if on_tick else None
-        t0 = time.monotonic()
         with Monitor(
             cycles,
             faults=faults,
@@ -320,6 +324,8 @@ def run(
             say=own,
             namespace=opts.namespace,
         ) as mon:
+            g.start_node("sim_node", sim_args)
+            t0 = time.monotonic()
             code = mon.run(max_sim_time=opts.max_sim_time or 1e9)
             sim_t = mon.progress.sim_t
         wall = time.monotonic() - t0

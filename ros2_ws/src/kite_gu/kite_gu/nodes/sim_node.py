@@ -241,6 +241,9 @@ class SimNode(KiteNode):
         for pub in (self.pub_angles, self.pub_drums):
             if pub.get_subscription_count() < 1:
                 return False, f"no subscriber on {pub.topic_name}"
+        clocks = self.params.sim.startup_clock_subscribers  # e.g. monitor, controller
+        if self.pub_clock.get_subscription_count() < clocks:
+            return False, f"fewer than {clocks} matched subscribers on {self.pub_clock.topic_name}"
         want = self.params.sim.startup_subscribers  # e.g. estimator, reeling and recorder
         if self.pub_drums.get_subscription_count() < want:
             return False, f"fewer than {want} subscribers on {self.pub_drums.topic_name}"

@@ -73,6 +73,16 @@ class SimParams:
         "so nothing is lost at the start",
         0,
     )
+    startup_clock_subscribers: int = param(
+        0,
+        "-",
+        "sim_node also waits (up to startup_timeout) until /clock has this many matched "
+        "subscribers (the launcher's monitor, the nodes on sim time), so whatever acts on sim "
+        "time (a process fault at t) sees the run from its first step",
+        0,
+        source="chosen: a short lockstep run can end before a participant created just before "
+        "it has discovered the simulator (discovery takes up to about 3 s)",
+    )
     duration: float = param(
         0.0, "s", "sim time after which sim_node stops stepping (0: no limit)", 0.0
     )
