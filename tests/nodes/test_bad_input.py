@@ -95,6 +95,11 @@ class Problems(list):
         assert not self, "\n".join(self)
 
 
+def _rejected(estimate: JointState) -> tuple[str, ...]:
+    """The inputs an ``/estimator/estimate`` says were refused (its ``rejected`` bits)."""
+    return itf.rejected_names(estimate.position[itf.ESTIMATE_NAMES.index("rejected")])
+
+
 def js(t: float, names, position=(), velocity=(), effort=(), frame_id: str = "") -> JointState:
     return itf.joint_state(t, tuple(names), position, velocity, effort, frame_id=frame_id)
 
@@ -744,8 +749,8 @@ def test_estimator_refuses_malformed_line_angles_and_drums(graph):
     )
     pos = dict(zip(itf.ESTIMATE_NAMES, e.position, strict=True))
     p.check(
-        pos["valid"] == 1.0 and e.header.frame_id == "",
-        f"next good stamp: {pos}, rejected {e.header.frame_id!r}",
+        pos["valid"] == 1.0 and not _rejected(e) and e.header.frame_id == "gu",
+        f"next good stamp: {pos}, rejected {_rejected(e)!r}, frame {e.header.frame_id!r}",
     )
     p.check(abs(pos["elevation"] - _theta((k + 1) * DT)) < 0.01, f"elevation {pos['elevation']}")
     p.check(abs(pos["length"] - _length((k + 1) * DT)) < 0.05, f"length {pos['length']}")
@@ -792,13 +797,13 @@ def test_estimator_rejects_non_finite_samples_and_goes_on(graph):
         m = new.get(k * DT_NS)
         if not p.check(m is not None, f"no estimate for the stamp with a non-finite {what}"):
             continue
-        p.check(what in m.header.frame_id.split(","), f"{what}: rejected {m.header.frame_id!r}")
+        p.check(what in _rejected(m), f"{what}: rejected {_rejected(m)!r}")
     for m in new.values():
         v = list(m.position[:3]) + list(m.velocity[:3])
         p.check(all(math.isfinite(x) for x in v), f"a non-finite estimate {v}")
     last = dict(zip(itf.ESTIMATE_NAMES, new[(k0 + 10) * DT_NS].position, strict=True))
     p.check(last["valid"] == 1.0, f"not valid again after the bad samples: {last}")
-    p.check(new[(k0 + 10) * DT_NS].header.frame_id == "", "good samples flagged as rejected")
+    p.check(not _rejected(new[(k0 + 10) * DT_NS]), "good samples flagged as rejected")
     p.check(abs(last["elevation"] - _theta((k0 + 10) * DT)) < 0.01, f"{last['elevation']}")
     want = {"angles": 2, "drums": 2, "load_cell": 1, "anemometer": 2}
 
@@ -857,8 +862,8 @@ def test_estimator_drops_samples_with_stamps_backwards_or_repeated(graph):
         m = h.answer(k, s)
         what = ("a stamp going backwards", "a repeated stamp")[i]
         p.check(
-            "anemometer" in m.header.frame_id.split(","),
-            f"anemometer sample with {what}: rejected {m.header.frame_id!r}",
+            "anemometer" in _rejected(m),
+            f"anemometer sample with {what}: rejected {_rejected(m)!r}",
         )
         wd = dict(zip(itf.ESTIMATE_NAMES, m.position, strict=True))["wind_direction"]
         p.check(abs(wd) < 0.05, f"anemometer sample with {what} moved the wind to {wd} rad")

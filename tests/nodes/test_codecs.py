@@ -121,3 +121,22 @@ def test_when_connected_lives_in_connect_and_keeps_its_old_name():
     assert fastmsg.when_connected is connect.when_connected
     src = (PKG / "ros" / "fastmsg.py").read_text()
     assert "def when_connected" not in src and "get_publishers_info_by_topic" not in src
+
+
+def test_frames_are_frames_and_the_modes_travel_as_codes():
+    """Every state topic's frame_id is the frame gu; the mode and the rejected inputs that
+    used to ride in it are values (docs/interfaces.md, "Frames")."""
+    from kite_gu.core import control as ctl
+
+    core_modes = {v for k, v in vars(ctl).items() if k.startswith("MODE_")}
+    assert core_modes == set(itf.CONTROLLER_MODES)
+    for modes in (itf.CONTROLLER_MODES, itf.REELING_MODES):
+        for k, m in enumerate(modes):
+            assert itf.mode_code(modes, m) == k and itf.mode_name(modes, k) == m
+        assert math.isnan(itf.mode_code(modes, "no_such_mode"))
+        assert itf.mode_name(modes, math.nan) == "" and itf.mode_name(modes, len(modes)) == ""
+    assert itf.rejected_mask(()) == 0.0 and itf.rejected_names(0.0) == ()
+    assert itf.rejected_mask(("drums", "angles")) == 2.0 + 4.0
+    assert itf.rejected_names(6.0) == ("angles", "drums")
+    every = itf.REJECTABLE
+    assert itf.rejected_names(itf.rejected_mask(every)) == every

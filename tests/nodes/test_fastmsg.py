@@ -372,9 +372,11 @@ def test_estimator_fast_path_publishes_what_the_slow_path_does(ros):
         assert_same_estimate(codecs.estimate_from_message(m), e)
     for a, b in zip(est, slow.pub_est.decoded(JointState), strict=True):
         assert_same_joint_state(a, b)
-    assert any(m.header.frame_id for m in est)  # rejected inputs were listed
+    assert all(m.header.frame_id == "gu" for m in est)  # a frame, not the rejected inputs
+    i_rej = itf.ESTIMATE_NAMES.index("rejected")
+    assert any(m.position[i_rej] > 0 for m in est)  # rejected inputs were listed, as bits
     assert any(math.isnan(m.position[0]) for m in est) or any(
-        "angles" in m.header.frame_id for m in est
+        "angles" in itf.rejected_names(m.position[i_rej]) for m in est
     )
     fast.destroy_node()
     slow.destroy_node()
@@ -477,7 +479,8 @@ def test_controller_fast_path_publishes_what_the_slow_path_does(ros):
         if out is not None:
             state = next(states_left)
             assert_same_joint_state(state, codecs.controller_state_message(out, t))
-            modes.add(state.header.frame_id)
+            assert state.header.frame_id == "gu"
+            modes.add(itf.mode_name(itf.CONTROLLER_MODES, state.position[-1]))
     assert next(states_left, None) is None
     assert len(modes) > 1, modes
     assert [m.data for m in fast.pub_phase.sent] == [m.data for m in slow.pub_phase.sent]
@@ -544,7 +547,8 @@ def test_reeling_fast_path_publishes_what_the_slow_path_does(ros):
         want.header.frame_id = fastmsg.source_id("reeling_node")  # the command's source
         assert_same_joint_state(cmd, want)
         assert_same_joint_state(state, codecs.reeling_state_message(out, t))
-        modes.add(state.header.frame_id)
+        assert state.header.frame_id == "gu"
+        modes.add(itf.mode_name(itf.REELING_MODES, state.position[-1]))
     assert {"optimal", "hold_last", "reel_in_speed", "hold"} <= modes, modes
     fast.destroy_node()
     slow.destroy_node()

@@ -133,7 +133,9 @@ def test_estimator_node_answers_each_stamp_and_refuses_malformed_input(ros):
         _send_step(pubs, 1.03, math.nan, 0.55, 51.0, 1.0, 300.0)
         assert spin_until(node, lambda: len(got) >= 101, 10.0)
         flagged = dict(zip(names, got[-1].position, strict=True))
-        assert "angles" in got[-1].header.frame_id  # the core lists the rejected input
+        i_rej = itf.ESTIMATE_NAMES.index("rejected")
+        assert "angles" in itf.rejected_names(got[-1].position[i_rej])  # listed, as bits
+        assert got[-1].header.frame_id == "gu"
         assert math.isfinite(flagged["elevation"])  # the last good value is held
         assert proc.poll() is None
     finally:
@@ -201,14 +203,17 @@ def test_controller_node_answers_each_estimate_and_goes_safe(ros):
             itf.stamp_ns(itf.to_time(0.01 * k)) for k in range(1, 11)
         ]
         assert all(m.name == ["steering"] and math.isfinite(m.position[0]) for m in cmds[:10])
-        assert states[-1].header.frame_id == "figure_eight"
+        assert states[-1].header.frame_id == "gu"
+        mode = itf.mode_name(itf.CONTROLLER_MODES, states[-1].position[-1])
+        assert mode == "figure_eight"
         # invalid estimates for longer than estimate_timeout, the line angles still good: safe
         # phase, the wing parked (steered towards safe_elevation by the angles alone)
         for k in range(11, 40):
             pub.publish(_estimate_msg(0.01 * k, valid=False))
         assert spin_until(node, lambda: "safe" in phases, 10.0), phases
         assert spin_until(node, lambda: len(cmds) >= 39, 10.0)
-        assert spin_until(node, lambda: any(m.header.frame_id == "park" for m in states), 10.0)
+        parked = itf.CONTROLLER_MODES.index("park")
+        assert spin_until(node, lambda: any(m.position[-1] == parked for m in states), 10.0)
         assert math.isfinite(cmds[-1].position[0]) and cmds[-1].position[0] != 0.0
         # the line angles lost too: nothing to steer by, neutral steering
         for k in range(40, 50):

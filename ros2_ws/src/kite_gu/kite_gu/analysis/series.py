@@ -50,7 +50,12 @@ SERIES_COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     ("t", "s", "stamp of the sample (sim time, or the driver's clock)", "timeline"),
     ("phase", "-", "phase name: traction, transition, retraction, safe, done", "controller"),
     ("phase_code", "-", "index of the phase in control.PHASES", "controller"),
-    ("mode", "-", "controller mode, e.g. figure_eight (header.frame_id)", CONTROLLER_STATE),
+    (
+        "mode",
+        "-",
+        "controller mode, e.g. figure_eight (mode_code; earlier bags: frame_id)",
+        CONTROLLER_STATE,
+    ),
     ("cycle", "-", "power cycles the controller has completed", CONTROLLER_STATE),
     ("theta", "rad", "elevation of the wing", "state"),
     ("phi", "rad", "azimuth of the wing", "state"),
@@ -487,7 +492,14 @@ def load_run(
             if name in s:
                 s[name] = c[:, i]
         s["phase_code"] = c[:, 11]
-        frame = dict(zip(ctrl.stamp_ns.tolist(), ctrl.frame_id, strict=True))
+        # the mode: mode_code; a bag of an earlier layout carried it in header.frame_id
+        i_mode = itf.CONTROLLER_NAMES.index("mode_code")
+        codes = ctrl.position[:, i_mode]
+        named = [
+            itf.mode_name(itf.CONTROLLER_MODES, c) if c == c else f
+            for c, f in zip(codes.tolist(), ctrl.frame_id, strict=True)
+        ]
+        frame = dict(zip(ctrl.stamp_ns.tolist(), named, strict=True))
         s["mode"] = np.array([frame.get(k, "") for k in base.tolist()], dtype=object)
         phase_ok = True
     elif PHASE in have and source:

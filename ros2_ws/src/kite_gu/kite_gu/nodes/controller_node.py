@@ -2,7 +2,7 @@
 controllers (core/control/) on the ROS graph.
 
 Answers every ``/estimator/estimate`` with ``/gu/steering_cmd`` of the same stamp, publishes
-``/controller/state`` (references, errors, target, gains; the mode in ``header.frame_id``) and
+``/controller/state`` (references, errors, target, gains, the mode as ``mode_code``) and
 ``/controller/phase`` (latched, on every change). A malformed estimate message is refused and
 answered with the safe command (neutral steering) so the lockstep never waits for nothing;
 invalid estimates are handled by the supervisor (``safe`` phase after its timeout).
@@ -78,7 +78,7 @@ class ControllerNode(KiteNode):
         self._speed = math.nan
         # header.frame_id: this process as the command's source (sim_node arbitrates)
         self._cmd_wire = codecs.steering_cmd_wire(fastmsg.source_id(self.get_name()))
-        self._state_wires = fastmsg.WireCache(codecs.controller_state_wire)
+        self._state_wire = codecs.controller_state_wire()  # frame gu, the mode as mode_code
         self._phase = ""
         self._publish_phase(self.sup.phase)
         self.last: ctl.ControlOutput | None = None
@@ -239,12 +239,8 @@ class ControllerNode(KiteNode):
         self._publish_scale(out.reel_in_scale)
         self._publish_speed(out.reel_in_speed)
         self._send(sec, nsec, out.delta_ref)
-        w = self._state_wires.get(out.mode)
-        if w is None:
-            self.pub_state.publish(codecs.controller_state_message(out, est.t))
-        else:
-            values = codecs.controller_state_values(out)
-            self.pub_state.publish(w.encode(*fastmsg.split_stamp(est.t), values))
+        values = codecs.controller_state_values(out)
+        self.pub_state.publish(self._state_wire.encode(*fastmsg.split_stamp(est.t), values))
         self.count("commands")
         if out.phase == Phase.SAFE:
             self.diag_level, self.diag_message = WARN, "safe: estimate invalid"

@@ -22,7 +22,7 @@ Speed (kite_gu.ros.fastmsg, the layouts in kite_gu.ros.codecs): ``/gu/line_angle
 ``/gu/drums`` are read from their raw bytes when they have the layout sim_node (and any
 standard publisher of the same content) sends; anything else is decoded in full and checked by
 ``interface.check_joint_state`` as before. Both outputs are serialized templates with the stamp
-and values patched in place (one template per ``frame_id``), published as bytes: they decode
+and values patched in place (frame ``gu``), published as bytes: they decode
 to the messages ``codecs.estimate_message`` and ``codecs.wind_message`` build.
 
 Start-up in lockstep: the sensor topics are subscribed once
@@ -83,7 +83,7 @@ class EstimatorNode(KiteNode):
         self.pub_wind = self.create_publisher(
             Vector3Stamped, itf.relative(itf.ESTIMATED_WIND), itf.STREAM_QOS
         )
-        self._est_wires = fastmsg.WireCache(codecs.estimate_wire)
+        self._est_wire = codecs.estimate_wire()  # frame gu, the rejected inputs as bits
         self._wind_wire = codecs.vector_wire("gu")
         self.last: Estimate | None = None
         # in lockstep, the sensor inputs once the estimate reaches the controller
@@ -261,12 +261,8 @@ class EstimatorNode(KiteNode):
         e = self.est.update(t, meas, self.phase == Phase.TRACTION)
         self._last_ns = max(self._last_ns, ns)
         self.last = e
-        w = self._est_wires.get(",".join(e.rejected))
-        if w is None:
-            self.pub_est.publish(codecs.estimate_message(e))
-        else:
-            sec, nsec = fastmsg.split_stamp(e.t)
-            self.pub_est.publish(w.encode(sec, nsec, *codecs.estimate_arrays(e)))
+        sec, nsec = fastmsg.split_stamp(e.t)
+        self.pub_est.publish(self._est_wire.encode(sec, nsec, *codecs.estimate_arrays(e)))
         sec, nsec = fastmsg.split_stamp(t)
         self.pub_wind.publish(self._wind_wire.encode(sec, nsec, codecs.estimated_wind(e)))
         self.count("updates")

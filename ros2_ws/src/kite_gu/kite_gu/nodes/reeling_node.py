@@ -12,8 +12,8 @@ run twice; a controller that stopped answering costs one such wait, then the new
 received (and the latched ``/controller/phase`` if it came later: the controller's watchdog
 publishes ``safe``) is used. The command is bounded and slew-rate limited by the core; a
 malformed message is refused and answered with the last command (the drum is never handed a
-NaN). ``/reeling/state`` carries the torque, the speed reference and the unbounded torque (the
-mode in ``header.frame_id``).
+NaN). ``/reeling/state`` carries the torque, the speed reference, the unbounded torque and the
+mode (``mode_code``, into ``interface.REELING_MODES``), in frame ``gu``.
 
 Speed (kite_gu.ros.fastmsg, the layouts in kite_gu.ros.codecs): ``/gu/drums`` and
 ``/controller/state`` are read from their raw bytes when they have the layout our nodes
@@ -59,7 +59,7 @@ class ReelingNode(KiteNode):
         )
         # header.frame_id: this process as the command's source (sim_node arbitrates)
         self._cmd_wire = codecs.main_drum_cmd_wire(fastmsg.source_id(self.get_name()))
-        self._state_wires = fastmsg.WireCache(codecs.reeling_state_wire)
+        self._state_wire = codecs.reeling_state_wire()  # frame gu, the mode as mode_code
         wait = self.params.control.reeling.controller_wait_wall if self.lockstep else 0.0
         self.follow = self.follow_controller(wait, lambda: self._queue and self._drain())
         self.reel_in_scale = 1.0
@@ -160,12 +160,8 @@ class ReelingNode(KiteNode):
             )
             self.last = out
             self._send(sec, nsec, out.torque)
-            w = self._state_wires.get(out.mode)
-            if w is None:
-                self.pub_state.publish(codecs.reeling_state_message(out, t))
-            else:
-                values = codecs.reeling_state_values(out)
-                self.pub_state.publish(w.encode(*fastmsg.split_stamp(t), values))
+            values = codecs.reeling_state_values(out)
+            self.pub_state.publish(self._state_wire.encode(*fastmsg.split_stamp(t), values))
             self.count("commands")
 
     def _send(self, sec: int, nsec: int, torque: float) -> None:

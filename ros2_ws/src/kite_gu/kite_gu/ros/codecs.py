@@ -191,6 +191,7 @@ def estimate_arrays(e: Estimate) -> tuple[tuple[float, ...], tuple[float, ...], 
         e.wind_speed,
         e.line_force,
         *(1.0 if f else 0.0 for f in flags),
+        itf.rejected_mask(e.rejected),
     )
     return position, (e.phi_dot, e.theta_dot, e.r_dot), (e.phi_ddot, e.theta_ddot, e.r_ddot)
 
@@ -200,14 +201,13 @@ def estimate_message(e: Estimate) -> JointState:
     position, rates, accelerations = estimate_arrays(e)
     velocity = list(rates) + _NAN_TAIL
     effort = list(accelerations) + _NAN_TAIL
-    msg = itf.joint_state(e.t, itf.ESTIMATE_NAMES, position, velocity, effort)
-    msg.header.frame_id = ",".join(e.rejected)
+    msg = itf.joint_state(e.t, itf.ESTIMATE_NAMES, position, velocity, effort, itf.FRAME)
     return msg
 
 
-def estimate_wire(frame_id: str) -> fastmsg.Wire:
-    """``/estimator/estimate`` template for one ``frame_id`` (the rejected inputs):
-    ``encode(sec, nsec, *estimate_arrays(e))``; decodes to :func:`estimate_message`."""
+def estimate_wire(frame_id: str = itf.FRAME) -> fastmsg.Wire:
+    """``/estimator/estimate`` template (frame ``gu``): ``encode(sec, nsec,
+    *estimate_arrays(e))``; decodes to :func:`estimate_message`."""
     return fastmsg.joint_wire(itf.ESTIMATE_NAMES, frame_id, position=_N_EST, velocity=3, effort=3)
 
 
@@ -241,7 +241,7 @@ def estimate_from_arrays(
         p[16] > 0.5,
         p[17] > 0.5,
         p[18] > 0.5,
-        tuple(x for x in frame_id.split(",") if x) if frame_id else (),
+        itf.rejected_names(p[19]),
         p[13] > 0.5,
     )
 
@@ -297,19 +297,21 @@ def controller_state_values(out: ControlOutput) -> tuple[float, ...]:
         out.reel_in_scale,
         out.reel_in_speed,
         out.integral,
+        itf.mode_code(itf.CONTROLLER_MODES, out.mode),
     )
 
 
 def controller_state_message(out: ControlOutput, t: float) -> JointState:
-    """``/controller/state`` at ``t`` [s] as a message (the mode in ``header.frame_id``)."""
-    msg = itf.joint_state(t, itf.CONTROLLER_NAMES, controller_state_values(out))
-    msg.header.frame_id = out.mode
-    return msg
+    """``/controller/state`` at ``t`` [s] as a message (frame ``gu``; the mode as
+    ``mode_code``)."""
+    return itf.joint_state(
+        t, itf.CONTROLLER_NAMES, controller_state_values(out), frame_id=itf.FRAME
+    )
 
 
-def controller_state_wire(mode: str) -> fastmsg.Wire:
-    """``/controller/state`` template for one mode: ``encode(sec, nsec, values)``."""
-    return fastmsg.joint_wire(itf.CONTROLLER_NAMES, mode, position=_N_CTL)
+def controller_state_wire() -> fastmsg.Wire:
+    """``/controller/state`` template: ``encode(sec, nsec, values)``."""
+    return fastmsg.joint_wire(itf.CONTROLLER_NAMES, itf.FRAME, position=_N_CTL)
 
 
 CONTROLLER_STATE_READER = fastmsg.JointReader(itf.CONTROLLER_NAMES, (_N_CTL, 0, 0))
@@ -346,18 +348,17 @@ def control_step(data: bytes) -> ControlStep | str:
 
 
 # ----------------------------------------------------------------------- reeling state
-def reeling_state_values(out: ReelingOutput) -> tuple[float, float, float]:
+def reeling_state_values(out: ReelingOutput) -> tuple[float, float, float, float]:
     """``/reeling/state`` positions (``interface.REELING_NAMES``)."""
-    return out.torque, out.speed_ref, out.torque_unlimited
+    code = itf.mode_code(itf.REELING_MODES, out.mode)
+    return out.torque, out.speed_ref, out.torque_unlimited, code
 
 
 def reeling_state_message(out: ReelingOutput, t: float) -> JointState:
-    """``/reeling/state`` at ``t`` [s] as a message (the mode in ``header.frame_id``)."""
-    msg = itf.joint_state(t, itf.REELING_NAMES, reeling_state_values(out))
-    msg.header.frame_id = out.mode
-    return msg
+    """``/reeling/state`` at ``t`` [s] as a message (frame ``gu``; the mode as ``mode_code``)."""
+    return itf.joint_state(t, itf.REELING_NAMES, reeling_state_values(out), frame_id=itf.FRAME)
 
 
-def reeling_state_wire(mode: str) -> fastmsg.Wire:
-    """``/reeling/state`` template for one mode: ``encode(sec, nsec, values)``."""
-    return fastmsg.joint_wire(itf.REELING_NAMES, mode, position=len(itf.REELING_NAMES))
+def reeling_state_wire() -> fastmsg.Wire:
+    """``/reeling/state`` template: ``encode(sec, nsec, values)``."""
+    return fastmsg.joint_wire(itf.REELING_NAMES, itf.FRAME, position=len(itf.REELING_NAMES))

@@ -93,7 +93,10 @@ ESTIMATE_NAMES = (
     "drums_ok",
     "load_cell_ok",
     "anemometer_ok",
+    "rejected",  # position: the inputs rejected in this update, bits of REJECTABLE (0: none)
 )
+#: the inputs the estimator may reject in an update, bit k of the estimate's ``rejected``
+REJECTABLE = ("t", "angles", "drums", "load_cell", "anemometer")
 
 CONTROLLER_NAMES = (
     "delta_ref",  # [m]
@@ -111,9 +114,63 @@ CONTROLLER_NAMES = (
     "reel_in_scale",  # 0-1, for the reeling: overfly protection, transition ramp
     "reel_in_speed",  # [m/s] > 0: the retraction reel-in speed scheduled from the wind
     "integral",  # [m]: integral term of the elevation law
+    "mode_code",  # index into CONTROLLER_MODES: what the steering law is doing
+)
+#: the controller's modes within a phase, ``mode_code`` of ``/controller/state``
+CONTROLLER_MODES = (
+    "figure_eight",
+    "launch",
+    "border_target",
+    "velocity_angle",
+    "elevation",
+    "recover_low",
+    "recover_high",
+    "neutral",
+    "park",
 )
 
-REELING_NAMES = ("torque_cmd", "speed_ref", "torque_unlimited")
+REELING_NAMES = ("torque_cmd", "speed_ref", "torque_unlimited", "mode_code")
+#: the reeling's modes, ``mode_code`` of ``/reeling/state``
+REELING_MODES = (
+    "optimal",
+    "constant_torque",
+    "transition_speed",
+    "reel_in_speed",
+    "hold",
+    "hold_last",
+)
+#: the frame of the ground unit (G): every message's ``header.frame_id`` but the commands',
+#: which carry their source (``<node>:<pid>``, see docs/interfaces.md)
+FRAME = "gu"
+
+
+def mode_code(modes: tuple[str, ...], mode: str) -> float:
+    """``mode``'s index in ``modes`` (NaN for one not listed)."""
+    try:
+        return float(modes.index(mode))
+    except ValueError:
+        return math.nan
+
+
+def mode_name(modes: tuple[str, ...], code: float) -> str:
+    """The mode of ``code`` (``""`` for NaN or a code out of range)."""
+    if code == code and 0 <= code < len(modes) and code == int(code):
+        return modes[int(code)]
+    return ""
+
+
+def rejected_mask(rejected: tuple[str, ...]) -> float:
+    """The bits of :data:`REJECTABLE` set for ``rejected`` (an unknown name sets none)."""
+    return float(sum(1 << REJECTABLE.index(r) for r in set(rejected) if r in REJECTABLE))
+
+
+def rejected_names(mask: float) -> tuple[str, ...]:
+    """The inverse of :func:`rejected_mask`."""
+    if not (mask == mask and mask >= 0):
+        return ()
+    m = int(mask)
+    return tuple(r for k, r in enumerate(REJECTABLE) if m & (1 << k))
+
 
 SIM_STATE_NAMES = (
     "elevation",  # position theta [rad], velocity theta_dot
