@@ -23,8 +23,10 @@ ESTIMATE_FIELDS = ("azimuth", "elevation", "length", "gamma", "gamma_r", "valid"
 
 
 def read_outputs(path: str | Path) -> dict[str, dict[int, tuple[float, ...]]]:
-    """``{"steering": {stamp_ns: (delta_ref,)}, "estimate": {stamp_ns: (...)}}``"""
-    idx = [itf.ESTIMATE_NAMES.index(n) for n in ESTIMATE_FIELDS]
+    """``{"steering": {stamp_ns: (delta_ref,)}, "estimate": {stamp_ns: (...)}}``; an estimate
+    of an earlier layout (other joint names, e.g. the reference bag's before ``rejected`` was
+    added) is read by name."""
+    layouts: dict[tuple[str, ...], list[int] | None] = {}
     out: dict[str, dict[int, tuple[float, ...]]] = {"steering": {}, "estimate": {}}
     with kbag.open_bag(path) as reader:
         conns = [c for c in reader.connections if c.topic in (itf.STEERING_CMD, itf.ESTIMATE)]
@@ -38,9 +40,15 @@ def read_outputs(path: str | Path) -> dict[str, dict[int, tuple[float, ...]]]:
             if conn.topic == itf.STEERING_CMD:
                 if tuple(msg.name) == itf.STEERING_NAMES and msg.position:
                     out["steering"][ns] = (msg.position[0],)
-            elif tuple(msg.name) == itf.ESTIMATE_NAMES:
-                p, v = msg.position, msg.velocity
-                out["estimate"][ns] = tuple(p[i] for i in idx) + tuple(v[:3])
+            else:
+                names = tuple(msg.name)
+                if names not in layouts:
+                    ok = names[:3] == itf.ESTIMATE_NAMES[:3] and set(ESTIMATE_FIELDS) <= set(names)
+                    layouts[names] = [names.index(n) for n in ESTIMATE_FIELDS] if ok else None
+                idx = layouts[names]
+                if idx is not None and len(msg.position) == len(names):
+                    p, v = msg.position, msg.velocity
+                    out["estimate"][ns] = tuple(p[i] for i in idx) + tuple(v[:3])
     return out
 
 
