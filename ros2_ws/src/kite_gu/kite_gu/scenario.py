@@ -219,7 +219,8 @@ def build(
 
 
 # --------------------------------------------------------------------------- command line
-def _float(text: str) -> float:
+def finite_float(text: str) -> float:
+    """argparse type: a finite number."""
     try:
         v = float(text)
     except ValueError:
@@ -229,7 +230,9 @@ def _float(text: str) -> float:
     return v
 
 
-def _int(lo: int):
+def int_at_least(lo: int):
+    """argparse type: an integer >= ``lo``."""
+
     def parse(text: str) -> int:
         try:
             v = int(text)
@@ -244,7 +247,7 @@ def _int(lo: int):
 
 
 def _positive(text: str) -> float:
-    v = _float(text)
+    v = finite_float(text)
     if not v > 0.0:
         raise argparse.ArgumentTypeError(f"expected a speed > 0 [m/s], got {text!r}")
     return v
@@ -263,17 +266,19 @@ def add_arguments(
         metavar="{elevation,velocity-angle}",
         help="retraction controller (default: the parameter file's, elevation)",
     )
-    g.add_argument("--cycles", type=_int(1), metavar="N", help="power cycles to fly (default: 3)")
+    g.add_argument(
+        "--cycles", type=int_at_least(1), metavar="N", help="power cycles to fly (default: 3)"
+    )
     g.add_argument(
         "--wind-speed",
-        type=_float,
+        type=finite_float,
         metavar="V",
         help="wind speed W0 [m/s] at the anemometer height (wind.speed only: the controllers "
         "are not told it)",
     )
     g.add_argument(
         "--wind-direction",
-        type=_float,
+        type=finite_float,
         metavar="RAD",
         help="wind direction phi_W [rad] (wind.direction; the launch starts downwind)",
     )
@@ -284,20 +289,20 @@ def add_arguments(
         help="requested reel-in speed in retraction [m/s] > 0 (the supervisor may fly slower)",
     )
     g.add_argument(
-        "--turbulence", type=_float, metavar="I", help="turbulence intensity (default 0)"
+        "--turbulence", type=finite_float, metavar="I", help="turbulence intensity (default 0)"
     )
-    g.add_argument("--seed", type=_int(0), metavar="S", help="seed of turbulence and noise")
+    g.add_argument("--seed", type=int_at_least(0), metavar="S", help="seed of turbulence and noise")
     g.add_argument("--side", choices=SIDES, help="retraction side (default: left)")
     g.add_argument(
         "--shear",
-        type=_float,
+        type=finite_float,
         metavar="EXP",
         help="power-law shear exponent of the simulated wind (wind.shear_exponent; 0.14 over "
         "open land)",
     )
     g.add_argument(
         "--veer",
-        type=_float,
+        type=finite_float,
         metavar="RAD_PER_M",
         help="direction change of the simulated wind with height [rad/m] (wind.veer)",
     )

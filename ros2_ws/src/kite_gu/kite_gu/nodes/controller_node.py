@@ -189,8 +189,8 @@ class ControllerNode(KiteNode):
         r = codecs.ESTIMATE_READER.read(data)
         if r is None:
             return self._on_estimate_slow(data)
-        sec, nsec, frame_id, p, v, a = r
-        self._control(sec, nsec, codecs.estimate_from_arrays(sec + nsec * 1e-9, frame_id, p, v, a))
+        sec, nsec, _, p, v, a = r
+        self._control(sec, nsec, codecs.estimate_from_arrays(sec + nsec * 1e-9, p, v, a))
 
     def _on_estimate_slow(self, data: bytes) -> None:
         """Anything the fast reader does not take: the full decoder and the checks."""

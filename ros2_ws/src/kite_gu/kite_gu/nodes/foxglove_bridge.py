@@ -19,7 +19,7 @@ import time
 from typing import Any
 
 from kite_gu import bag as kbag
-from kite_gu.ros.interface import matching_qos
+from kite_gu.ros.interface import matching_qos, published
 from kite_gu.ros.node_base import KiteNode, declare, read_only_guard, run_node
 
 NAME = "foxglove_bridge"
@@ -71,17 +71,16 @@ class FoxgloveBridge(KiteNode):
         for name, types in self.get_topic_names_and_types():
             if name in self.channels or name in self.skipped or name in self.excluded:
                 continue
-            infos = self.get_publishers_info_by_topic(name)
-            if not infos:
+            found = published(self, name, types)
+            if found is None:
                 continue
-            if len(types) != 1:
-                self._skip(name, f"several types {types}")
+            if isinstance(found, str):
+                self._skip(name, found)
                 continue
-            msgtype = types[0]
+            infos, msgtype, cls = found.infos, found.msgtype, found.cls
             try:
-                cls = kbag.message_class(msgtype)
                 schema = ros2msg_schema(msgtype)
-            except Exception as exc:  # noqa: BLE001 - not importable, no definition
+            except Exception as exc:  # noqa: BLE001 - no definition
                 self._skip(name, f"type {msgtype}: {exc}")
                 continue
             fg = self._foxglove

@@ -210,7 +210,7 @@ class RecorderNode(KiteNode):
     def _recorded(self, name: str) -> bool:
         if self.wanted:
             return name in self.wanted and name not in self.excluded
-        own = name == self.clock_topic or (name != itf.CLOCK and itf.in_unit(name, self.namespace))
+        own = name == self.clock_topic or itf.in_unit(name, self.namespace)
         return own and name not in self.excluded
 
     def _discover(self) -> None:
@@ -252,18 +252,13 @@ class RecorderNode(KiteNode):
         self.get_logger().warning(f"not recording {name}: {reason}")
 
     def _add(self, name: str, types: list[str], record: bool) -> None:
-        infos = self.get_publishers_info_by_topic(name)
-        if not infos:
+        found = itf.published(self, name, types)
+        if found is None:
             return  # no publisher yet: QoS unknown, try again at the next poll
-        if len(types) != 1:
-            self._skip(name, f"several types {types}")
+        if isinstance(found, str):
+            self._skip(name, found)
             return
-        msgtype = types[0]
-        try:
-            cls = kbag.message_class(msgtype)
-        except (ImportError, AttributeError, ValueError) as exc:
-            self._skip(name, f"type {msgtype} is not importable ({exc})")
-            return
+        infos, msgtype, cls = found.infos, found.msgtype, found.cls
         conn = None
         if record:
             try:

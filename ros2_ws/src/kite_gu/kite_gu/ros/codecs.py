@@ -212,7 +212,7 @@ def estimate_wire(frame_id: str = itf.FRAME) -> fastmsg.Wire:
 
 
 def estimate_from_arrays(
-    t: float, frame_id: str, p: tuple[float, ...], v: tuple[float, ...], a: tuple[float, ...]
+    t: float, p: tuple[float, ...], v: tuple[float, ...], a: tuple[float, ...]
 ) -> Estimate:
     """The :class:`Estimate` of checked ``/estimator/estimate`` content (stamp ``t`` [s])."""
     return Estimate(
@@ -253,7 +253,7 @@ def estimate_from_message(msg: JointState) -> Estimate | None:
     )
     if not c.ok:
         return None
-    return estimate_from_arrays(c.t, msg.header.frame_id, c.position, c.velocity, c.effort)
+    return estimate_from_arrays(c.t, c.position, c.velocity, c.effort)
 
 
 #: Reads ``/estimator/estimate`` as :func:`estimate_message` lays it out (any ``frame_id``).

@@ -352,6 +352,34 @@ def matching_qos(infos, depth: int) -> QoSProfile:
     )
 
 
+@dataclass(frozen=True)
+class Published:
+    """A discovered topic a node that takes any topic can subscribe (the recorder, the
+    Foxglove bridge)."""
+
+    infos: list
+    """its publishers (TopicEndpointInfo)"""
+    msgtype: str
+    cls: type
+
+
+def published(node, name: str, types: list[str]) -> Published | str | None:
+    """Topic ``name`` of ``types`` (as the graph lists them) with its publishers and its
+    message class; ``None`` while it has no publisher (its QoS unknown: ask again at the next
+    poll), or the reason it cannot be taken (several types, a class not importable)."""
+    from kite_gu import bag as kbag
+
+    infos = node.get_publishers_info_by_topic(name)
+    if not infos:
+        return None
+    if len(types) != 1:
+        return f"several types {types}"
+    try:
+        return Published(infos, types[0], kbag.message_class(types[0]))
+    except (ImportError, AttributeError, ValueError) as exc:
+        return f"type {types[0]} is not importable ({exc})"
+
+
 # ------------------------------------------------------------------------------- conversions
 def to_time(t: float) -> Time:
     """``builtin_interfaces/Time`` of ``t`` seconds (rounded to the nanosecond)."""
