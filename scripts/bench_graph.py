@@ -9,13 +9,16 @@ tree's venv), then flies ``scripts/full_cycle.sh`` of both trees alternately, N 
 run the real-time factor (sim seconds per wall second, sim_node's own figure from the bag's
 last diagnostics), the missed deadlines and the messages recorded, then the median of each side
 and their ratio. Alternating, so a change of the machine's load hits both alike. Only a
-benchmark: it prints ratios, it asserts nothing. The worktree is removed at the end.
+benchmark: it prints ratios, it asserts nothing. With ``-- --realtime ...`` each run's control
+latency (p50 and p99 of samples out to command in) is printed too, with the medians. The
+worktree is removed at the end.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -45,12 +48,24 @@ def fly(tree: Path, out: Path, options: list[str]) -> dict:
     from kite_gu import bag as kbag
 
     counts = kbag.topic_counts(out / "bag") if (out / "bag").exists() else {}
+    lat = m.get("control_latency", {})
     return {
+        "latency": {
+            t.removesuffix("_cmd"): (v.get("p50_ms", math.nan), v.get("p99_ms", math.nan))
+            for t, v in sorted(lat.items())
+        },
         "exit": proc.returncode,
         "rtf": float(m.get("sim_node", {}).get("real_time_factor", "nan")),
         "missed": m.get("missed_deadlines"),
         "messages": sum(counts.values()),
     }
+
+
+def _latency(r: dict) -> str:
+    """``, steering p50/p99 ... ms`` of a real-time run (the sim's measured control latency)."""
+    return "".join(
+        f", {t} p50/p99 {p50:.2f}/{p99:.2f} ms" for t, (p50, p99) in r["latency"].items()
+    )
 
 
 def main() -> int:
@@ -81,7 +96,7 @@ def main() -> int:
                 print(
                     f"round {k + 1} {side:4} ({rev if side == 'base' else 'this tree'}): "
                     f"{r['rtf']:.2f}x real time, exit {r['exit']}, missed deadlines "
-                    f"{r['missed']}, {r['messages']} messages",
+                    f"{r['missed']}, {r['messages']} messages{_latency(r)}",
                     flush=True,
                 )
         med = {s: statistics.median(r["rtf"] for r in rows[s]) for s in rows}
@@ -89,6 +104,15 @@ def main() -> int:
             f"median: base {med['base']:.2f}x, this tree {med['this']:.2f}x, "
             f"ratio {med['this'] / med['base']:.2f} (options: {' '.join(options)})"
         )
+        for topic in rows["this"][0]["latency"]:  # real time: the control latency's medians
+            p = {
+                s: [statistics.median(r["latency"][topic][i] for r in rows[s]) for i in (0, 1)]
+                for s in rows
+            }
+            print(
+                f"median {topic} latency p50 / p99: base {p['base'][0]:.2f} / "
+                f"{p['base'][1]:.2f} ms, this tree {p['this'][0]:.2f} / {p['this'][1]:.2f} ms"
+            )
     finally:
         subprocess.run(["git", "worktree", "remove", "--force", str(base)], cwd=REPO, check=False)
     return 0

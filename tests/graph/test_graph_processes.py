@@ -179,3 +179,43 @@ except gp.Interrupted as exc:
     assert "kid TERM" in (tmp_path / "kid.log").read_text()
     with pytest.raises(ProcessLookupError):
         os.kill(kid, 0)
+
+
+def test_real_time_runs_the_nodes_off_the_control_path_at_a_lower_priority(tmp_path):
+    """full_cycle.start_nodes in real time: the recorder, viz_node and the Foxglove bridge
+    under topology.BACKGROUND_PREFIX, the control nodes as they are; in lockstep no prefix.
+    And the prefix does what it says: a process and the threads it makes run at niceness 10."""
+    from kite_gu.graph import full_cycle, topology
+
+    class Recording:
+        node_args: list = []
+
+        def __init__(self):
+            self.prefixes = {}
+
+        def start_node(self, name, ros_args=(), *, prefix=(), **kw):
+            self.prefixes[name] = list(prefix)
+
+        def start(self, name, argv, **kw):
+            self.prefixes[name] = list(kw.get("prefix", ()))
+
+    opts = full_cycle.Options(viz=True, foxglove_port=0)
+    for realtime in (True, False):
+        g = Recording()
+        started = full_cycle.start_nodes(g, tmp_path, opts, realtime=realtime)
+        assert set(g.prefixes) == set(started)
+        background = {"recorder_node", "viz_node", "foxglove_bridge"}
+        for name, prefix in g.prefixes.items():
+            want = list(topology.BACKGROUND_PREFIX) if realtime and name in background else []
+            assert prefix == want, (realtime, name)
+    with gp.Graph(tmp_path) as g:
+        code = (
+            "import os, threading\n"
+            "seen = []\n"
+            "t = threading.Thread(target=lambda: seen.append(os.nice(0))); t.start(); t.join()\n"
+            "print(os.nice(0), seen[0])\n"
+        )
+        g.start("n", [sys.executable, "-c", code], prefix=list(topology.BACKGROUND_PREFIX))
+        assert g.wait("n", timeout=20) == 0
+        want = str(min(19, os.nice(0) + 10))  # relative to the launcher's own niceness
+        assert g["n"].log.read_text().split() == [want, want]

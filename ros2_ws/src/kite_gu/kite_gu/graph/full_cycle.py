@@ -236,12 +236,14 @@ class Result:
         return 1 if self.metrics is None else self.metrics
 
 
-def start_nodes(g: Graph, out: Path, opts: Options) -> list[str]:
-    """The recorder and the control nodes (or their container); the names started."""
+def start_nodes(g: Graph, out: Path, opts: Options, realtime: bool = False) -> list[str]:
+    """The recorder and the control nodes (or their container); the names started. In real
+    time the nodes off the control path run under :data:`topology.BACKGROUND_PREFIX`."""
     config = f"config:={out / 'params.yaml'}"
+    bg = list(topology.BACKGROUND_PREFIX) if realtime else []
     if opts.record:
         rec = ["-p", f"output:={out / 'bag'}", "-p", f"compression:={opts.compression}"]
-        g.start_node("recorder_node", ["-p", config, *rec])
+        g.start_node("recorder_node", ["-p", config, *rec], prefix=bg)
     if opts.compose:
         g.start(
             "container",
@@ -253,10 +255,10 @@ def start_nodes(g: Graph, out: Path, opts: Options) -> list[str]:
             g.start_node(n, ["-p", config, *topology.LOCKSTEP_ARGS[n]])
     started = ["recorder_node", *CONTROL_NODES] if opts.record else list(CONTROL_NODES)
     if opts.viz or opts.foxglove_port is not None:
-        g.start_node("viz_node")
+        g.start_node("viz_node", prefix=bg)
         started.append("viz_node")
     if opts.foxglove_port is not None:
-        g.start_node("foxglove_bridge", ["-p", f"port:={opts.foxglove_port}"])
+        g.start_node("foxglove_bridge", ["-p", f"port:={opts.foxglove_port}"], prefix=bg)
         started.append("foxglove_bridge")
     return started
 
@@ -284,7 +286,7 @@ def run(
     join(env)
     node_args = itf.namespace_args(opts.namespace)
     with Graph(out / "logs", env=env, say=say, node_args=node_args) as g:
-        nodes = start_nodes(g, out, opts)
+        nodes = start_nodes(g, out, opts, realtime=p.sim.mode == "realtime")
         try:
             with Observer("full_cycle_observer") as obs:
                 obs.wait_connected(nodes, opts.connect_timeout, namespace=opts.namespace)

@@ -69,6 +69,16 @@ their diagnostics). The container (``--compose``) runs all three on sim time, wh
 ``lockstep``."""
 
 
+BACKGROUND_PREFIX: tuple[str, ...] = ("nice", "-n", "10")
+"""the command prefix of the nodes off the control path (recorder, viz_node, foxglove_bridge)
+in real time: a lower CPU priority, so that on a machine of few cores the estimator, the
+controller and the reeling answer the samples first (their DDS threads too: ``nice`` runs
+the process at that niceness from its start; a steering p99 about 0.3 ms lower,
+docs/benchmarks.md). Raising one's own niceness needs no privilege. In lockstep the recorder
+keeps the default priority, as the sim's pace does not wait for it and its queue must not
+grow."""
+
+
 LOCKSTEP_INPUTS: dict[str, tuple[str, ...]] = {
     "estimator_node": (itf.LINE_ANGLES, itf.DRUMS, itf.WIND),
     "controller_node": (itf.ESTIMATE,),

@@ -46,7 +46,12 @@ Lockstep (``sim.mode: lockstep``)
 
 Real time (``sim.mode: realtime``)
     A wall timer with period ``dt / sim.realtime_factor`` steps the simulator with the latest
-    valid commands; it never waits.
+    valid commands; it never waits. A step's truth topics (``/sim/state`` and the viewer
+    topics) go out at the start of the next period, before it is integrated, not right after
+    the samples: while the estimator, controller and reeling answer, the ground unit's
+    process keeps off the two cores (control latency p50 about 0.3 ms lower,
+    docs/benchmarks.md). Their stamps are the step's, so a bag reads the same; the truth of
+    the last step is published when the run ends, not if the process is stopped first.
 
 A malformed command (wrong joint names or array lengths, a non-finite value) is rejected,
 counted (``rejected_commands``, ``rejected_<topic>``) and never applied. Stepping stops when
@@ -168,6 +173,7 @@ class SimNode(KiteNode):
         self.startup_warning = ""
         self.command_publishers_warning = ""
         self.step_timer = None
+        self._deferred: tuple | None = None  # real time: the truth of the last step, unsent
         self.check_timer = self.create_timer(
             self._check_period(p), self.guarded(self._on_check), clock=self.wall
         )
@@ -298,6 +304,7 @@ class SimNode(KiteNode):
         self.lock.advance(self._step, time.monotonic, self.params.sim.lockstep_deadline)
 
     def _realtime_step(self) -> None:
+        self._publish_deferred_truth()
         commands = self.lock.realtime_commands()
         if commands is not None:
             self._step(*commands)
@@ -337,6 +344,7 @@ class SimNode(KiteNode):
         self.faults_active = now
 
     def _end(self, reason: str, crashed: bool) -> None:
+        self._publish_deferred_truth()
         self.lock.end(reason, crashed, time.monotonic())
         if self.step_timer is not None:
             self.step_timer.cancel()
@@ -371,12 +379,23 @@ class SimNode(KiteNode):
                 effort = (self.force, _NAN, _NAN)
                 self.pub_drums.publish(self.w_drums.encode(sec, nsec, s.lengths, s.speeds, effort))
             self.lock.samples_sent(time.monotonic())
-        # truth (the viewer topics at sim.viewer_rate)
-        if self.lock.k % self.viewer_every == 0:
+        if self.step_timer is not None and meas is not None:
+            self._deferred = (tr, sec, nsec, self.lock.k)  # real time: the next period's
+        else:
+            self._publish_truth(tr, sec, nsec, self.lock.k)
+
+    def _publish_truth(self, tr: Truth, sec: int, nsec: int, k: int) -> None:
+        """``/sim/state`` and the viewer topics (at ``sim.viewer_rate``) of step ``k``."""
+        if k % self.viewer_every == 0:
             self.pub_odom.publish(self.w_odom.encode(sec, nsec, tr.position, tr.velocity))
             self.pub_sim_wind.publish(self.w_sim_wind.encode(sec, nsec, tr.wind_at_kite))
         position, rates = codecs.sim_state_values(tr, self.r_drum)
         self.pub_state.publish(self.w_state.encode(sec, nsec, position, rates))
+
+    def _publish_deferred_truth(self) -> None:
+        if self._deferred is not None:
+            deferred, self._deferred = self._deferred, None
+            self._publish_truth(*deferred)
 
     # ------------------------------------------------------------------------ diagnostics
     def _check_command_publishers(self) -> None:
