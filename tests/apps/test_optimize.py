@@ -212,6 +212,10 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
         (("--wind-speed", "5", "--turbulence", "-1"), "--turbulence: expected >= 0"),
         (("--wind-speed", "5", "--set", "control.theta_ref=3"), "control.theta_ref"),
         (("--wind-speed", "5", "--sigma0", "2"), "sigma0 must be in"),
+        (("--schedule", "5,4"), "expected increasing wind speeds"),
+        (("--schedule", "4,x"), "expected wind speeds W,W"),
+        (("--schedule", "0,4"), "expected increasing wind speeds > 0"),
+        (("--wind-speed", "5", "--schedule", "4,6"), "not allowed with argument"),
     ],
 )
 def test_bad_options_are_refused_with_exit_2(args, why):
@@ -223,3 +227,41 @@ def test_an_out_directory_holding_something_else_is_refused(tmp_path: Path):
     (tmp_path / "bag").mkdir()
     p = _cli("--wind-speed", "5", "--out", str(tmp_path))
     assert p.returncode == 2 and "holds no journal" in p.stderr, p.stderr
+
+
+def test_a_schedule_of_two_winds_from_the_command_line(tmp_path: Path):
+    """--schedule 4,6 (one generation of two, one seed, one short cycle): a search per wind in
+    DIR/w4 and DIR/w6, and DIR/schedule.yaml holding each wind's best, which the schedule
+    loader takes and which gives those settings back at its points."""
+    from kite_gu.core import schedule as sch
+
+    out = tmp_path / "opt"
+    args = ["--schedule", "4,6", "--generations", "1", "--popsize", "2", "--seeds", "1"]
+    args += ["--cycles", "1", "--held-out", "0", "--jobs", "1", "--turbulence", "0"]
+    args += ["--set", "control.supervisor.max_length=80", "--out", str(out)]
+    p = subprocess.run(
+        [sys.executable, "-m", "kite_gu.apps.optimize", *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert p.returncode == 0, p.stderr[-3000:]
+    summary = json.loads((out / "schedule.json").read_text())
+    assert summary["wind_speeds"] == [4.0, 6.0] and summary["without_feasible_settings"] == []
+    sched = sch.load_schedule(out / "schedule.yaml")
+    assert sched.wind_speed == (4.0, 6.0)
+    for k, w in enumerate((4, 6)):
+        best = json.loads((out / f"w{w}" / "best.json").read_text())["best"]
+        assert best["feasible"] and sched.point(k) == pytest.approx(best["settings"])
+    assert [name for name, _ in sched.settings] == [name for name, _ in sch.SETTINGS]
+    # started again: every flight comes from the journals
+    again = subprocess.run(
+        [sys.executable, "-m", "kite_gu.apps.optimize", *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert again.returncode == 0 and again.stderr.count("0 flights, 3 from the journal") == 2, (
+        again.stderr[-3000:]
+    )
+    assert sch.load_schedule(out / "schedule.yaml") == sched

@@ -203,6 +203,54 @@ def test_realtime_foxglove_serves_the_flying_graph(tmp_path):
     assert "sim-time limit 8.0 s reached" in text, text[-3000:]
 
 
+def test_a_settings_schedule_flies_through_the_graph_on_the_estimated_wind(tmp_path):
+    """--schedule FILE: the controller picks its settings at the traction start on the
+    estimated wind (here the anemometer reads 1 m/s high: about 6 m/s for the simulated 5),
+    the reeling gets the reel-out factor from /controller/state; the run directory keeps the
+    schedule flown."""
+    from kite_gu.analysis import rawbag
+    from kite_gu.core.schedule import load_schedule
+
+    body = (
+        "schedule:\n  wind_speed: [4.0, 8.0]\n  reel_out_factor: [1.2, 2.0]\n"
+        "  theta_ref: [1.05, 1.25]\n  max_length: [90.0, 110.0]\n"
+    )
+    (tmp_path / "s.yaml").write_text(body)
+    out = tmp_path / "run"
+    proc = _run(
+        out,
+        "--schedule",
+        str(tmp_path / "s.yaml"),
+        "--cycles",
+        "1",
+        "--set",
+        "sensors.anemometer.speed_bias=1.0",
+        timeout=400,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    sched = load_schedule(tmp_path / "s.yaml")
+    assert load_schedule(out / "schedule.yaml") == sched
+    from kite_gu import bag as kbag
+
+    raw = rawbag.scan_mcap(kbag.find_mcap(out / "bag"), {itf.CONTROLLER_STATE})
+    st = rawbag.read_joints(raw.messages[itf.CONTROLLER_STATE], itf.CONTROLLER_NAMES)
+    col = {n: i for i, n in enumerate(itf.CONTROLLER_NAMES)}
+    factor = st.position[:, col["reel_out_factor"]]
+    set_at = np.flatnonzero(np.isfinite(factor))
+    assert set_at.size and set_at[0] < 20  # at the first estimates with a wind (0.2 s)
+    assert np.all(np.isfinite(factor[set_at[0] :]))
+    assert np.unique(factor[set_at[0] :]).size == 1  # one cycle: picked once, held
+    w = 4.0 + (factor[set_at[0]] - 1.2) / 0.8 * 4.0  # the wind the factor was picked at
+    assert 5.7 < w < 6.3, w  # the biased estimate, not the simulated 5 m/s
+    want = sched.at(w)
+    theta_ref = st.position[set_at[0] :, col["theta_ref"]]
+    assert np.allclose(theta_ref, want["control.theta_ref"])
+    # the line turned at the scheduled max_length (the supervisor's own estimate of r)
+    phase = st.position[:, col["phase_code"]]
+    first = np.flatnonzero(phase == 1)[0]  # the first step of the transition
+    assert abs(_sim_r(out, st.stamp_ns[first]) - want["control.supervisor.max_length"]) < 2.0
+
+
 def test_no_record_flies_the_control_graph_alone(tmp_path):
     """--no-record: no recorder, no bag, the monitor's account only (here: 8 s of sim time,
     the limit ends the run, so the exit code says the cycles were not flown)."""
@@ -289,3 +337,14 @@ def test_replay_of_the_committed_reference_bag(tmp_path):
         " scripts/make_reference_bag.sh and commit it."
     )
     _replay_matches(ref / "bag", tmp_path / "replay", hint)
+
+
+def _sim_r(out: Path, stamp_ns: int) -> float:
+    """The simulated line length [m] at ``stamp_ns`` (``/sim/state`` position ``r``)."""
+    from kite_gu import bag as kbag
+    from kite_gu.analysis import rawbag
+
+    raw = rawbag.scan_mcap(kbag.find_mcap(out / "bag"), {itf.SIM_STATE})
+    j = rawbag.read_joints(raw.messages[itf.SIM_STATE], itf.SIM_STATE_NAMES)
+    k = int(np.searchsorted(j.stamp_ns, stamp_ns))
+    return float(j.position[k, itf.SIM_STATE_NAMES.index("distance")])

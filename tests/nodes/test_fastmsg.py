@@ -480,7 +480,8 @@ def test_controller_fast_path_publishes_what_the_slow_path_does(ros):
             state = next(states_left)
             assert_same_joint_state(state, codecs.controller_state_message(out, t))
             assert state.header.frame_id == "gu"
-            modes.add(itf.mode_name(itf.CONTROLLER_MODES, state.position[-1]))
+            i_mode = itf.CONTROLLER_NAMES.index("mode_code")
+            modes.add(itf.mode_name(itf.CONTROLLER_MODES, state.position[i_mode]))
     assert next(states_left, None) is None
     assert len(modes) > 1, modes
     assert [m.data for m in fast.pub_phase.sent] == [m.data for m in slow.pub_phase.sent]

@@ -204,7 +204,8 @@ def test_controller_node_answers_each_estimate_and_goes_safe(ros):
         ]
         assert all(m.name == ["steering"] and math.isfinite(m.position[0]) for m in cmds[:10])
         assert states[-1].header.frame_id == "gu"
-        mode = itf.mode_name(itf.CONTROLLER_MODES, states[-1].position[-1])
+        i_mode = itf.CONTROLLER_NAMES.index("mode_code")
+        mode = itf.mode_name(itf.CONTROLLER_MODES, states[-1].position[i_mode])
         assert mode == "figure_eight"
         # invalid estimates for longer than estimate_timeout, the line angles still good: safe
         # phase, the wing parked (steered towards safe_elevation by the angles alone)
@@ -213,7 +214,7 @@ def test_controller_node_answers_each_estimate_and_goes_safe(ros):
         assert spin_until(node, lambda: "safe" in phases, 10.0), phases
         assert spin_until(node, lambda: len(cmds) >= 39, 10.0)
         parked = itf.CONTROLLER_MODES.index("park")
-        assert spin_until(node, lambda: any(m.position[-1] == parked for m in states), 10.0)
+        assert spin_until(node, lambda: any(m.position[i_mode] == parked for m in states), 10.0)
         assert math.isfinite(cmds[-1].position[0]) and cmds[-1].position[0] != 0.0
         # the line angles lost too: nothing to steer by, neutral steering
         for k in range(40, 50):
@@ -298,6 +299,26 @@ def test_bad_parameters_are_refused_at_start(ros, name, arg, field):
     out = proc.output()
     assert proc.returncode == 2, out
     assert field in out
+
+
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        (None, "cannot read the schedule"),
+        ("schedule:\n  wind_speed: [4.0, 6.0]\n  theta_ref: [1.0]\n", "schedule.theta_ref"),
+        ("schedule:\n  wind_speed: [5.0]\n  eight_wide: [0.3]\n", "schedule.eight_wide"),
+    ],
+)
+def test_a_bad_schedule_file_is_refused_at_start_naming_the_field(ros, tmp_path, text, field):
+    _, env = ros
+    path = tmp_path / "schedule.yaml"
+    if text is not None:
+        path.write_text(text)
+    proc = NodeProcess("controller_node", ["-p", f"schedule:={path}"], env)
+    proc.wait(timeout=30)
+    out = proc.output()
+    assert proc.returncode == 2, out
+    assert field in out and "schedule" in out
 
 
 def test_viz_node_draws_what_the_ground_unit_knows_in_frame_gu(ros):

@@ -3,6 +3,7 @@ the /controller/state decoder it is fed from."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -108,16 +109,24 @@ def _state(values, t=1.25, mode="figure_eight"):
 
 def _values(**kw):
     v = dict.fromkeys(itf.CONTROLLER_NAMES, 0.0)
+    v["reel_out_factor"] = math.nan  # no settings schedule
     v.update(kw)
     return [v[n] for n in itf.CONTROLLER_NAMES]
 
 
 def test_control_step_reads_the_controller_state():
     data = _state(_values(phase_code=2.0, reel_in_scale=0.25, reel_in_speed=1.5))
-    assert codecs.control_step(data) == ControlStep(1_250_000_000, Phase.RETRACTION, 0.25, 1.5)
+    got = codecs.control_step(data)
+    assert got.reel_out_factor != got.reel_out_factor  # NaN: no schedule
+    want = ControlStep(1_250_000_000, Phase.RETRACTION, 0.25, 1.5, 1.0)
+    assert dataclasses.replace(got, reel_out_factor=1.0) == want
     # NaN speed: the requested one (the core decides); NaN scale: no scaling
     got = codecs.control_step(_state(_values(reel_in_scale=math.nan, reel_in_speed=math.nan)))
     assert got.phase == Phase.TRACTION and math.isnan(got.reel_in_speed)
+    # a settings schedule's reel-out factor reaches the reeling; NaN: the reeling's own
+    assert math.isnan(got.reel_out_factor)
+    step = codecs.control_step(_state(_values(reel_in_speed=1.0, reel_out_factor=1.75)))
+    assert step.reel_out_factor == 1.75
 
 
 @pytest.mark.parametrize(
@@ -128,6 +137,8 @@ def test_control_step_reads_the_controller_state():
         (_values(phase_code=math.nan), "phase_code"),
         (_values(reel_in_scale=1.5), "reel_in_scale"),
         (_values(reel_in_speed=-1.0), "reel_in_speed"),
+        (_values(reel_in_speed=1.0, reel_out_factor=0.0), "reel_out_factor"),
+        (_values(reel_in_speed=1.0, reel_out_factor=-2.0), "reel_out_factor"),
         (_values()[:-1], "values"),
     ],
 )

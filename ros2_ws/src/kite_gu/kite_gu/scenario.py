@@ -10,6 +10,10 @@ parameters:
 option                 parameters set
 =====================  ==========================================================================
 ``--params FILE``      the base (default: the defaults); missing keys keep their defaults
+``--schedule FILE``    a settings schedule (kite_gu.core.schedule): ``control.*`` settings per
+                       *estimated* wind, picked by the supervisor at each traction start; each
+                       point checked with the parameters (not a parameter: the ground unit's
+                       own input, ``Scenario.schedule``)
 ``--retraction C``     ``control.retraction.controller`` (``elevation``, ``velocity-angle``)
 ``--cycles N``         ``control.supervisor.cycles`` (``N >= 1``)
 ``--wind-speed V``     ``wind.speed`` [m/s] at ``wind.reference_height`` (the anemometer's, 5 m)
@@ -47,6 +51,7 @@ import yaml
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.faults import ProcessFault, with_faults
 from kite_gu.core.params import SystemParams, load_params, replace_path, to_mapping
+from kite_gu.core.schedule import Schedule, load_schedule
 
 #: ``--retraction`` values and the controller each selects
 RETRACTIONS = {
@@ -80,6 +85,8 @@ class Scenario:
 
     params: SystemParams
     process_faults: tuple[ProcessFault, ...] = ()
+    schedule: Schedule | None = None
+    """the ground unit's settings per estimated wind (``--schedule``), checked with ``params``"""
 
 
 # ------------------------------------------------------------------------------ the mapping
@@ -179,12 +186,14 @@ def build(
     sets: Sequence[str] = (),
     faults: Sequence[str] = (),
     base_option: str = "--params",
+    schedule: str | Path | None = None,
     **options: Any,
 ) -> Scenario:
     """The validated parameters of a scenario: ``base`` (a parameter file, parameters, or the
     defaults), the ``options`` (:func:`overrides`), then ``sets`` (``KEY=VALUE``), then the
     ``faults`` (docs/faults.md), validated as a whole. ``base_option`` names the option that
-    gave ``base`` in the messages.
+    gave ``base`` in the messages. ``schedule``: a settings schedule file
+    (kite_gu.core.schedule), each of its points checked with the parameters.
 
     Raises
     ------
@@ -215,7 +224,13 @@ def build(
     except ConfigError as exc:
         raise ConfigError(f"--fault: {exc}") from None
     params = load_params(to_mapping(params))  # the cross-field checks on the whole
-    return Scenario(params, tuple(procs))
+    sched = None
+    if schedule is not None:
+        try:
+            sched = load_schedule(schedule, params)
+        except ConfigError as exc:
+            raise ConfigError(f"--schedule: {exc}") from None
+    return Scenario(params, tuple(procs), sched)
 
 
 # --------------------------------------------------------------------------- command line
@@ -260,6 +275,13 @@ def add_arguments(
     default of ``--out``, ``out_help`` its help (default: names the default)."""
     g = parser.add_argument_group("scenario (the same for the in-process run and the graph)")
     g.add_argument("--params", metavar="FILE", help="parameter file (default: the defaults)")
+    g.add_argument(
+        "--schedule",
+        metavar="FILE",
+        help="settings schedule: the ground unit's settings per estimated wind speed, picked "
+        "by the supervisor at each traction start (docs/optimization.md; written by "
+        "scripts/optimize.sh --schedule)",
+    )
     g.add_argument(
         "--retraction",
         choices=tuple(RETRACTIONS),
@@ -340,7 +362,13 @@ def from_args(ns: argparse.Namespace) -> Scenario:
         a bad value, naming the option
     """
     options = {key: getattr(ns, key, None) for key, _, _ in OPTIONS}
-    return build(ns.params, sets=ns.sets, faults=ns.faults, **options)
+    return build(
+        ns.params,
+        sets=ns.sets,
+        faults=ns.faults,
+        schedule=getattr(ns, "schedule", None),
+        **options,
+    )
 
 
 def requested_reel_in_speed(params: SystemParams) -> float:

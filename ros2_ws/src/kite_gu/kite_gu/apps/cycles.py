@@ -26,6 +26,7 @@ from kite_gu import scenario
 from kite_gu.core import runner
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.metrics import format_table
+from kite_gu.core.schedule import write_schedule
 
 
 def write_series(path: Path, res: runner.RunResult) -> None:
@@ -64,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
             )
         params = sc.params
         t0 = time.perf_counter()
-        res = runner.run(params, duration=args.duration)
+        res = runner.run(params, duration=args.duration, schedule=sc.schedule)
         wall = time.perf_counter() - t0
     except ConfigError as exc:
         print(f"cycles: error: {exc}", file=sys.stderr)
@@ -82,6 +83,12 @@ def main(argv: list[str] | None = None) -> int:
         "elevation_design": res.design.note,
         "cycles": [c.as_dict() for c in res.cycles],
     }
+    if sc.schedule is not None:
+        summary["schedule"] = [
+            {"t": t, "wind_speed_estimate": w, "settings": sc.schedule.at(w)}
+            for t, w in res.info["schedule_log"]
+        ]
+        write_schedule(sc.schedule, out / "schedule.yaml", "the settings schedule flown")
     (out / "metrics.json").write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
 
     w = params.wind
@@ -96,6 +103,9 @@ def main(argv: list[str] | None = None) -> int:
     if rp.controller == "elevation":
         print(f"elevation law: {res.design.note}; feed-forward {rp.feedforward}")
     print(format_table(res.cycles))
+    for t, w in res.info.get("schedule_log", ()):
+        got = ", ".join(f"{k.rsplit('.', 1)[1]} {v:.4g}" for k, v in sc.schedule.at(w).items())
+        print(f"schedule at t = {t:.1f} s, estimated W0 {w:.2f} m/s: {got}")
     done = [c for c in res.cycles if c.complete]
     net = sum(c.net_energy for c in done)
     print(

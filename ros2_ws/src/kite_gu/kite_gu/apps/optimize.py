@@ -1,7 +1,9 @@
-"""Find the controller settings that maximize the mean cycle power at one wind speed.
+"""Find the controller settings that maximize the mean cycle power at one wind speed, or a
+schedule of them over wind speeds.
 
-    python -m kite_gu.apps.optimize --wind-speed W [--out DIR] [--turbulence I] [--seeds N]
-        [--cycles C] [--generations G] [--popsize P] [--jobs J | --scheduler ADDR] ...
+    python -m kite_gu.apps.optimize (--wind-speed W | --schedule [W,W,...]) [--out DIR]
+        [--turbulence I] [--seeds N] [--cycles C] [--generations G] [--popsize P]
+        [--jobs J | --scheduler ADDR] ...
     (what scripts/optimize.sh runs)
 
 CMA-ES (:mod:`kite_gu.optimize.search`) over the decision variables
@@ -16,6 +18,13 @@ search goes on from it), DIR/best.json (the best setting, its power against the 
 constraints, the time taken) and DIR/best.params.yaml (the best setting as a parameter file for
 ``--params`` of scripts/run.sh and scripts/full_cycle.sh). Exit 0 when a feasible setting was
 found, 1 if none was, 2 on a bad option.
+
+``--schedule`` searches each wind speed (default 3, 4, ..., 10 m/s) the same way into
+DIR/w<W>/ (each resumable), then writes DIR/schedule.yaml: the best feasible settings per wind,
+the settings schedule the supervisor interpolates on its *estimated* wind (kite_gu.core.schedule;
+``scripts/full_cycle.sh --schedule DIR/schedule.yaml``), and DIR/schedule.json (each wind's
+result). A wind without a feasible setting is left out of the schedule and named. Exit 0 when
+every wind has one, 1 if some has not, 2 on a bad option.
 """
 
 from __future__ import annotations
@@ -29,7 +38,9 @@ import time
 from pathlib import Path
 
 from kite_gu import scenario
+from kite_gu.core import schedule as sch
 from kite_gu.core.errors import ConfigError
+from kite_gu.core.schedule import load_schedule, write_schedule
 from kite_gu.graph import rundir
 from kite_gu.optimize import objective as obj
 from kite_gu.optimize import search
@@ -42,6 +53,20 @@ def _say(text: str) -> None:
 
 _positive_int = scenario.int_at_least(1)
 _float = scenario.finite_float
+DEFAULT_WINDS = (3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0)
+"""[m/s] the wind speeds of ``--schedule`` (the paper's system flies in 3-6 m/s)"""
+
+
+def _winds(text: str) -> tuple[float, ...]:
+    try:
+        ws = tuple(float(w) for w in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected wind speeds W,W,... [m/s], got {text!r}"
+        ) from None
+    if not all(math.isfinite(w) and w > 0.0 for w in ws) or list(ws) != sorted(set(ws)):
+        raise argparse.ArgumentTypeError(f"expected increasing wind speeds > 0 [m/s], got {text!r}")
+    return ws
 
 
 def parser() -> argparse.ArgumentParser:
@@ -51,12 +76,21 @@ def parser() -> argparse.ArgumentParser:
         epilog="\n".join(__doc__.split("\n")[5:]),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    ap.add_argument(
+    which = ap.add_mutually_exclusive_group(required=True)
+    which.add_argument(
         "--wind-speed",
         type=_float,
-        required=True,
         metavar="W",
         help="mean wind speed W0 [m/s] at the 5 m anemometer (the simulated world's)",
+    )
+    which.add_argument(
+        "--schedule",
+        type=_winds,
+        nargs="?",
+        const=DEFAULT_WINDS,
+        metavar="W,W,...",
+        help="a search at each of these wind speeds W0 [m/s] (default "
+        f"{','.join(f'{w:g}' for w in DEFAULT_WINDS)}) and the schedule of their bests",
     )
     ap.add_argument(
         "--out", type=Path, help="output directory (default: a new out/optimize/DATE-TIME)"
@@ -104,14 +138,15 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
-def setup_of(args: argparse.Namespace) -> search.Setup:
-    """The search the options describe (``ConfigError`` naming a bad one)."""
+def setup_of(args: argparse.Namespace, wind_speed: float | None = None) -> search.Setup:
+    """The search the options describe, at ``wind_speed`` (default ``--wind-speed``;
+    ``ConfigError`` naming a bad option)."""
     if args.turbulence < 0.0:
         raise ConfigError(f"--turbulence: expected >= 0, got {args.turbulence}")
     base = scenario.build(
         args.params,
         args.set,
-        wind_speed=args.wind_speed,
+        wind_speed=args.wind_speed if wind_speed is None else wind_speed,
         turbulence=args.turbulence,
         cycles=args.cycles,
     ).params
@@ -145,24 +180,89 @@ def _summary(e: obj.Evaluation) -> dict:
     }
 
 
+def _check_out(out: Path | None, holds: str) -> None:
+    """An existing ``--out`` must be a search's own directory (``holds`` is in it)."""
+    if out is not None and out.exists() and not (out / holds).exists() and any(out.iterdir()):
+        raise ConfigError(f"--out: {out} exists and holds no {holds} of a search")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = parser()
     args = ap.parse_args(argv)
     if args.held_out < 0:
         ap.error(f"--held-out: expected an integer >= 0, got {args.held_out}")
     try:
-        setup = setup_of(args)
-        if args.out is not None and args.out.exists() and not (args.out / "journal.jsonl").exists():
-            if any(args.out.iterdir()):
-                raise ConfigError(f"--out: {args.out} exists and holds no journal of a search")
-        out = args.out if args.out is not None else rundir.output_dir(None, args.default_out, "")
-        t0 = time.perf_counter()
-        res = search.optimize(
-            setup, out / "journal.jsonl", jobs=args.jobs, scheduler=args.scheduler, say=_say
-        )
+        if args.schedule is not None:
+            setups = [setup_of(args, w) for w in args.schedule]  # every option checked first
+            _check_out(args.out, "schedule.json")
+        else:
+            setups = [setup_of(args)]
+            _check_out(args.out, "journal.jsonl")
     except ConfigError as exc:
         print(f"{ap.prog}: error: {exc}", file=sys.stderr)
         return 2
+    out = args.out if args.out is not None else rundir.output_dir(None, args.default_out, "")
+    if args.schedule is None:
+        report = search_one(args, setups[0], args.wind_speed, out)
+        return 0 if report["best"]["feasible"] else 1
+    return search_schedule(args, setups, out)
+
+
+def search_schedule(args: argparse.Namespace, setups: list[search.Setup], out: Path) -> int:
+    """One search per wind into ``out/w<W>``, then the schedule of the feasible bests."""
+    t0 = time.perf_counter()
+    reports = []
+    for w, setup in zip(args.schedule, setups, strict=True):
+        _say(f"wind speed {w:g} m/s ({len(reports) + 1} of {len(setups)})")
+        reports.append(search_one(args, setup, w, out / f"w{w:g}"))
+    wall = time.perf_counter() - t0
+    ok = [r for r in reports if r["best"]["feasible"]]
+    missing = [r["wind_speed"] for r in reports if not r["best"]["feasible"]]
+    summary = {
+        "wind_speeds": list(args.schedule),
+        "without_feasible_settings": missing,
+        "winds": reports,
+        "wall_time_s": wall,
+    }
+    (out / "schedule.json").write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
+    if not ok:
+        _say("no wind speed has a feasible setting: no schedule written")
+        return 1
+    sched = load_schedule(
+        {
+            "schedule": {
+                "wind_speed": [r["wind_speed"] for r in ok],
+                **{name: [r["best"]["settings"][path] for r in ok] for name, path in sch.SETTINGS},
+            }
+        },
+        setups[0].base,
+    )
+    header = (
+        f"settings schedule of scripts/optimize.sh --schedule: the best feasible settings per "
+        f"wind speed W0 (turbulence {args.turbulence}, seeds 1..{args.seeds}, {args.cycles} "
+        f"cycles per flight, {args.generations} generations of {args.popsize}); "
+        f"{wall:.0f} s"
+    )
+    if missing:
+        header += f"\nno feasible setting found at W0 = {', '.join(f'{w:g}' for w in missing)}"
+    write_schedule(sched, out / "schedule.yaml", header)
+    for r in reports:
+        b = r["best"]
+        _say(
+            f"W0 {r['wind_speed']:g} m/s: start {r['start']['power']:.1f} W, best "
+            f"{b['power']:.1f} W ({'feasible' if b['feasible'] else 'infeasible: left out'})"
+        )
+    _say(f"{out / 'schedule.yaml'}, {out / 'schedule.json'} ({wall:.0f} s)")
+    return 1 if missing else 0
+
+
+def search_one(args: argparse.Namespace, setup: search.Setup, wind: float, out: Path) -> dict:
+    """The search of one wind speed into ``out`` (journal, best.json, best.params.yaml); its
+    report (best.json's content)."""
+    t0 = time.perf_counter()
+    res = search.optimize(
+        setup, out / "journal.jsonl", jobs=args.jobs, scheduler=args.scheduler, say=_say
+    )
     wall = time.perf_counter() - t0
     held: list[obj.Evaluation] = []
     if args.held_out > 0:
@@ -171,7 +271,7 @@ def main(argv: list[str] | None = None) -> int:
             setup, [res.start.x, res.best.x], seeds, jobs=args.jobs, scheduler=args.scheduler
         )
     report = {
-        "wind_speed": args.wind_speed,
+        "wind_speed": wind,
         "turbulence": args.turbulence,
         "seeds": list(setup.seeds),
         "cycles": args.cycles,
@@ -208,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
     for v, xi in zip(var.VARIABLES, best.x, strict=True):
         print(f"  {v.name:22s} {v.path:42s} {xi:9.4f}")
     _say(f"{out / 'best.json'}, {out / 'best.params.yaml'}, {out / 'journal.jsonl'}")
-    return 0 if best.feasible else 1
+    return report
 
 
 if __name__ == "__main__":

@@ -100,6 +100,7 @@ class Reeling:
         force: float,
         reel_in_scale: float = 1.0,
         reel_in_speed: float = math.nan,
+        reel_out_factor: float = math.nan,
     ) -> ReelingOutput:
         """Torque command at time ``t`` [s] for the ``phase`` and the measured reel-out
         ``speed`` [m/s] and line ``force`` [N]. ``reel_in_speed`` [m/s, > 0] is the retraction's
@@ -109,7 +110,10 @@ class Reeling:
         retraction (overfly protection; the slow-down is released in proportion as the line
         force falls below ``overfly_release_force``) and, in the transition, moves the speed
         reference from ``transition_speed`` (0) to it (1). Non-finite measurements hold the
-        last command (the drum is never handed a NaN)."""
+        last command (the drum is never handed a NaN). ``reel_out_factor`` is the traction
+        torque factor a settings schedule set for the cycle
+        (:attr:`~kite_gu.core.control.ControlOutput.reel_out_factor`; NaN: the parameter
+        ``traction_torque_factor``)."""
         rp = self.rp
         v_in = rp.retraction_speed if not reel_in_speed > 0.0 else -reel_in_speed
         dt = 0.0 if self.t != self.t else max(0.0, t - self.t)
@@ -122,7 +126,8 @@ class Reeling:
         if phase == TRACTION:
             mode = "optimal"
             self.speed_ref = speed
-            raw = rp.traction_torque_factor * optimal_torque(self.ccal, self.r_d, speed)
+            factor = reel_out_factor if reel_out_factor > 0.0 else rp.traction_torque_factor
+            raw = factor * optimal_torque(self.ccal, self.r_d, speed)
             raw = min(max(raw, rp.torque_min), rp.torque_max)
         elif phase == RETRACTION and rp.retraction_mode == "torque":
             mode = "constant_torque"

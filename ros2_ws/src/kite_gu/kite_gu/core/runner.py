@@ -23,6 +23,7 @@ from .metrics import CycleMetrics, cycle_metrics
 from .params import InitialState, SystemParams
 from .records import builder
 from .reeling import Reeling
+from .schedule import Schedule
 from .simulator import Commands, Simulator
 
 PHASE_CODE = {name: i for i, name in enumerate(ctl.PHASES)}
@@ -100,9 +101,13 @@ def run(
     stop_when_done: bool = True,
     initial: InitialState | None = None,
     phase: str = ctl.TRACTION,
+    schedule: Schedule | None = None,
 ) -> RunResult:
     """Fly power cycles until ``control.supervisor.cycles`` are done, ``duration`` [s] has
     passed or the simulation ends (crash, ...).
+
+    ``schedule``: the ground unit's settings per estimated wind (kite_gu.core.schedule), read
+    by the supervisor at the start of each traction phase.
 
     ``initial`` replaces ``sim.initial`` and ``phase`` is the supervisor's first phase (for
     example ``"retraction"`` to start at the border with the line reeling in; the wing is then on
@@ -121,13 +126,12 @@ def run(
     est = Estimator(gv.estimator)
     if initial is not None:
         sim.reset(initial)
-    sup = ctl.Supervisor(gv, design)
+    sup = ctl.Supervisor(gv, design, schedule=schedule)
     if phase not in ctl.PHASES:
         raise ValueError(f"phase must be one of {ctl.PHASES}, got {phase!r}")
     sup.reset(phase)
     reel = Reeling(gv)
     r_d = params.main_drum.radius
-    theta_ref = params.control.theta_ref
 
     names = [s[0] for s in SERIES]
     rows: list[tuple] = []
@@ -161,7 +165,9 @@ def run(
             force = meas.load_cell.force
         e = est_update(t, meas, sup.phase == traction)
         out = sup_update(t, e)
-        ro = reel_update(t, out.phase, speed, force, out.reel_in_scale, out.reel_in_speed)
+        ro = reel_update(
+            t, out.phase, speed, force, out.reel_in_scale, out.reel_in_speed, out.reel_out_factor
+        )
         cmd = _make_commands(out.delta_ref, ro.torque)
         w = tr.wind_at_kite
         th, ph = tr.theta, tr.phi
@@ -192,7 +198,7 @@ def run(
                 hypot(w[0], w[1]),
                 e.wind_speed_anemometer,
                 tr.apparent_wind,
-                theta_ref,
+                out.theta_ref,
                 tr.r_dot,
                 (w[0] * cos(ph) + w[1] * sin(ph)) * ct + w[2] * st,
                 tr.r * hypot(tr.theta_dot, ct * tr.phi_dot),
@@ -227,4 +233,5 @@ def run(
         reel_speed=series["reel_speed"],
     )
     t_end = float(series["t"][-1]) if k else 0.0
-    return RunResult(params, series, cycles, ended, t_end, sup.design)
+    info = {} if schedule is None else {"schedule_log": list(sup.schedule_log)}
+    return RunResult(params, series, cycles, ended, t_end, sup.design, info)

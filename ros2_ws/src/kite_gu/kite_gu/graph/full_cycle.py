@@ -27,6 +27,7 @@ from pathlib import Path
 from kite_gu import scenario
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.params import SystemParams, load_params, replace_path, to_mapping
+from kite_gu.core.schedule import write_schedule
 from kite_gu.graph import rundir, topology
 from kite_gu.graph.monitor import Monitor, ProcessFaults, Progress
 from kite_gu.graph.observe import NotConnected, Observer
@@ -175,16 +176,22 @@ def resolve(args: argparse.Namespace) -> tuple[scenario.Scenario, Path]:
             "separate processes"
         )
     out = rundir.output_dir(args.out, args.default_out, "bag")
-    return scenario.Scenario(params, sc.process_faults), out
+    return scenario.Scenario(params, sc.process_faults, sc.schedule), out
+
+
+SCHEDULE_FILE = "schedule.yaml"
+"""a run's settings schedule, in its output directory (``--schedule``)"""
 
 
 def write_run(sc: scenario.Scenario, out: Path) -> Path:
-    """Make ``out/logs``; write ``out/params.yaml`` and ``out/process_faults.txt``. Returns
-    ``out`` as an absolute path."""
+    """Make ``out/logs``; write ``out/params.yaml``, ``out/process_faults.txt`` and, with a
+    settings schedule, ``out/schedule.yaml``. Returns ``out`` as an absolute path."""
     (out / "logs").mkdir(parents=True, exist_ok=True)
     out = out.resolve()
     (out / "process_faults.txt").write_text("".join(f.text() + "\n" for f in sc.process_faults))
     (out / "params.yaml").write_text(scenario.params_yaml(sc.params, "scripts/full_cycle.sh"))
+    if sc.schedule is not None:
+        write_schedule(sc.schedule, out / SCHEDULE_FILE, "the settings schedule flown")
     return out
 
 
@@ -236,10 +243,14 @@ class Result:
         return 1 if self.metrics is None else self.metrics
 
 
-def start_nodes(g: Graph, out: Path, opts: Options, realtime: bool = False) -> list[str]:
+def start_nodes(
+    g: Graph, out: Path, opts: Options, realtime: bool = False, schedule: bool = False
+) -> list[str]:
     """The recorder and the control nodes (or their container); the names started. In real
-    time the nodes off the control path run under :data:`topology.BACKGROUND_PREFIX`."""
+    time the nodes off the control path run under :data:`topology.BACKGROUND_PREFIX`; with
+    ``schedule`` the controller reads ``out/schedule.yaml``."""
     config = f"config:={out / 'params.yaml'}"
+    sched = ["-p", f"schedule:={out / SCHEDULE_FILE}"] if schedule else []
     bg = list(topology.BACKGROUND_PREFIX) if realtime else []
     if opts.record:
         rec = ["-p", f"output:={out / 'bag'}", "-p", f"compression:={opts.compression}"]
@@ -248,11 +259,12 @@ def start_nodes(g: Graph, out: Path, opts: Options, realtime: bool = False) -> l
         g.start(
             "container",
             [*python_command("kite_gu.apps.container"), "--nodes", ",".join(topology.CONTAINED)]
-            + ["--ros-args", *g.node_args, "-p", config, "-p", "use_sim_time:=true"],
+            + ["--ros-args", *g.node_args, "-p", config, "-p", "use_sim_time:=true", *sched],
         )
     else:
         for n in CONTROL_NODES:
-            g.start_node(n, ["-p", config, *topology.LOCKSTEP_ARGS[n]])
+            own = sched if n == "controller_node" else []
+            g.start_node(n, ["-p", config, *topology.LOCKSTEP_ARGS[n], *own])
     started = ["recorder_node", *CONTROL_NODES] if opts.record else list(CONTROL_NODES)
     if opts.viz or opts.foxglove_port is not None:
         g.start_node("viz_node", prefix=bg)
@@ -286,7 +298,9 @@ def run(
     join(env)
     node_args = itf.namespace_args(opts.namespace)
     with Graph(out / "logs", env=env, say=say, node_args=node_args) as g:
-        nodes = start_nodes(g, out, opts, realtime=p.sim.mode == "realtime")
+        nodes = start_nodes(
+            g, out, opts, realtime=p.sim.mode == "realtime", schedule=sc.schedule is not None
+        )
         try:
             with Observer("full_cycle_observer") as obs:
                 obs.wait_connected(nodes, opts.connect_timeout, namespace=opts.namespace)

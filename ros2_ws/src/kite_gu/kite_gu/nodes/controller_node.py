@@ -22,6 +22,10 @@ publishes phase ``safe`` and neutral steering (10 Hz, stamped with its clock: in
 step the ground unit waits for) and reports WARN on ``/diagnostics``; the
 next estimate resumes the supervisor where it was.
 
+Settings schedule: the parameter ``schedule`` (a file, kite_gu.core.schedule) gives the
+supervisor settings per estimated wind, picked at the start of each traction phase; the
+traction torque factor reaches the reeling in ``/controller/state`` (``reel_out_factor``).
+
 Restart: the node parameters ``resume_phase`` (one of the phases, empty: start in traction),
 ``resume_cycle`` and ``resume_side`` (+1 left, -1 right) start the supervisor mid-run, as a
 process supervisor restarting a killed controller does (``scripts/full_cycle.sh --fault
@@ -45,6 +49,7 @@ from std_msgs.msg import Float64, String
 from kite_gu.core import control as ctl
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.estimator import Estimate
+from kite_gu.core.schedule import load_schedule
 from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
@@ -56,8 +61,21 @@ _INFS = (math.inf, -math.inf)
 class ControllerNode(KiteNode):
     def __init__(self) -> None:
         super().__init__("controller_node", itf.PARAM_SECTIONS["controller_node"])
+        path = self.declare_parameter(
+            "schedule",
+            "",
+            ParameterDescriptor(
+                description="settings schedule file (kite_gu.core.schedule: settings per "
+                "estimated wind, read at each traction start; empty: none) [path]",
+                read_only=True,
+            ),
+        ).value
         try:
-            self.sup = ctl.Supervisor(self.params)
+            self.schedule = load_schedule(path, self.params) if path else None
+        except ConfigError as exc:
+            raise SystemExit(self._fatal(f"schedule: {exc}")) from None
+        try:
+            self.sup = ctl.Supervisor(self.params, schedule=self.schedule)
         except ConfigError as exc:
             raise SystemExit(self._fatal(str(exc))) from None
         self._resume()
@@ -154,7 +172,8 @@ class ControllerNode(KiteNode):
     def on_params_changed(self, old, new) -> None:
         if new.control == old.control:
             return
-        sup = ctl.Supervisor(new)  # raises ConfigError (change rejected) if not designable
+        # raises ConfigError (change rejected) if not designable
+        sup = ctl.Supervisor(new, schedule=self.schedule)
         # keep the run's state: phase, cycle count, side, guidance
         for attr in ("phase", "cycle", "side", "phase_start", "launch", "recover", "guidance"):
             setattr(sup, attr, getattr(self.sup, attr))

@@ -156,7 +156,13 @@ class ReelingNode(KiteNode):
             self.phase = step.phase
             self.reel_in_scale, self.reel_in_speed = step.reel_in_scale, step.reel_in_speed
             out = self.reel.update(
-                t, step.phase.value, speed, force, step.reel_in_scale, step.reel_in_speed
+                t,
+                step.phase.value,
+                speed,
+                force,
+                step.reel_in_scale,
+                step.reel_in_speed,
+                step.reel_out_factor,
             )
             self.last = out
             self._send(sec, nsec, out.torque)

@@ -298,6 +298,7 @@ def controller_state_values(out: ControlOutput) -> tuple[float, ...]:
         out.reel_in_speed,
         out.integral,
         itf.mode_code(itf.CONTROLLER_MODES, out.mode),
+        out.reel_out_factor,
     )
 
 
@@ -318,6 +319,7 @@ CONTROLLER_STATE_READER = fastmsg.JointReader(itf.CONTROLLER_NAMES, (_N_CTL, 0, 
 _I_PHASE = itf.CONTROLLER_NAMES.index("phase_code")
 _I_SCALE = itf.CONTROLLER_NAMES.index("reel_in_scale")
 _I_SPEED = itf.CONTROLLER_NAMES.index("reel_in_speed")
+_I_FACTOR = itf.CONTROLLER_NAMES.index("reel_out_factor")
 _PHASES = tuple(Phase)
 
 
@@ -344,7 +346,10 @@ def control_step(data: bytes) -> ControlStep | str:
         return f"reel_in_scale {scale!r} (expected 0..1)"
     if not (0.0 < speed < 20.0 or speed != speed):  # NaN: the requested speed
         return f"reel_in_speed {speed!r} (expected 0 < v < 20 m/s)"
-    return ControlStep(sec * 1_000_000_000 + nsec, _PHASES[int(code)], scale, speed)
+    factor = p[_I_FACTOR]
+    if not (0.0 < factor < 100.0 or factor != factor):  # NaN: the reeling's own parameter
+        return f"reel_out_factor {factor!r} (expected 0 < f < 100)"
+    return ControlStep(sec * 1_000_000_000 + nsec, _PHASES[int(code)], scale, speed, factor)
 
 
 # ----------------------------------------------------------------------- reeling state

@@ -115,6 +115,7 @@ CONTROLLER_NAMES = (
     "reel_in_speed",  # [m/s] > 0: the retraction reel-in speed scheduled from the wind
     "integral",  # [m]: integral term of the elevation law
     "mode_code",  # index into CONTROLLER_MODES: what the steering law is doing
+    "reel_out_factor",  # traction torque factor a settings schedule set (NaN: no schedule)
 )
 #: the controller's modes within a phase, ``mode_code`` of ``/controller/state``
 CONTROLLER_MODES = (

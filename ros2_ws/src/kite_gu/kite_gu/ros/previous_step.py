@@ -41,6 +41,8 @@ class ControlStep:
     """0-1 (``ControlOutput.reel_in_scale``)"""
     reel_in_speed: float = math.nan
     """[m/s] > 0, NaN: not scheduled (``ControlOutput.reel_in_speed``)"""
+    reel_out_factor: float = math.nan
+    """> 0, NaN: no settings schedule (``ControlOutput.reel_out_factor``)"""
 
 
 NO_STEP = ControlStep(-1, Phase.TRACTION)

@@ -38,11 +38,14 @@ import math
 from dataclasses import dataclass
 
 from .. import laws
+from ..errors import ConfigError
 from ..estimator import Estimate
 from ..ground_view import ground_view
 from ..params import ControlParams, RetractionParams, SystemParams
 from ..records import builder
 from ..reel_limit import ReelInTable, reel_in_table, scheduled_speed
+from ..schedule import Schedule
+from ..schedule import apply as apply_settings
 from .elevation_design import ElevationDesign, NominalMasses, design_elevation
 from .guidance import TargetGuidance, bearing, side_sign, wrap
 
@@ -109,6 +112,9 @@ class ControlOutput:
     """[m s/rad]"""
     integral: float = 0.0
     """the elevation law's integral term [m] (left side)"""
+    reel_out_factor: float = math.nan
+    """the traction torque factor the schedule set for this cycle (the reeling applies it;
+    NaN: no schedule, the reeling's own ``control.reeling.traction_torque_factor``)"""
 
 
 _make_output = builder(ControlOutput)  # ControlOutput(...), all fields, faster (see records)
@@ -137,20 +143,29 @@ class Supervisor:
         params: SystemParams,
         design: ElevationDesign | None = None,
         table: ReelInTable | None = None,
+        schedule: Schedule | None = None,
     ):
         params = ground_view(params)  # no oracle: the simulated world stays hidden
-        self.params = params
+        self.params = self.base = params
         self.c: ControlParams = params.control
         self.rp: RetractionParams = self.c.retraction
         self.reel = self.c.reeling
         self.design = design if design is not None else design_elevation(params)
         self.masses = NominalMasses(params)
         # the reel-in speed limit per wind (equilibrium solver on the nominal plant, cached)
-        need_table = self.reel.reel_in_schedule == "wind" or (
-            self.c.transition.operating_point == "equilibrium"
-        )
-        self.table = table if table is not None else (reel_in_table(params) if need_table else None)
+        if table is None and _needs_table(params):
+            table = reel_in_table(params)
+        self.table = table
         self.guidance = TargetGuidance()
+        self.schedule = schedule
+        self.schedule_log: list[tuple[float, float]] = []  # (t, wind) of each application
+        # a schedule's settings at each of its points, with their reel-in tables, made once
+        # (a table takes seconds to solve: none is solved in flight, see _apply_schedule)
+        self._points: list[tuple[SystemParams, ReelInTable | None]] = []
+        if schedule is not None:
+            for k in range(len(schedule.wind_speed)):
+                pk = apply_settings(params, schedule.point(k))
+                self._points.append((pk, reel_in_table(pk) if _needs_table(pk) else None))
         self.reset()
 
     def reset(self, phase: str = TRACTION) -> None:
@@ -176,6 +191,9 @@ class Supervisor:
         self._border_memo = None  # (r, wind, speed, angles) of the last _border
         self._resume = phase
         self._started = False
+        self._schedule_due = self.schedule is not None  # settings to pick in this traction
+        self._reel_out_factor = math.nan
+        self.scheduled_wind = math.nan  # [m/s] the wind the settings in force were picked at
         self.last: ControlOutput | None = None
 
     # ----------------------------------------------------------------------------------------
@@ -244,6 +262,11 @@ class Supervisor:
                 self._enter(TRACTION, t)
                 self.launch = True
                 self.guidance.reset(phi_rel, est.gamma)
+                self._schedule_due = self.schedule is not None
+        # a schedule's settings: at the start of each traction phase, and at the first
+        # estimate with a wind in whatever phase the supervisor starts (a restart)
+        if self._schedule_due and (self.phase == TRACTION or not self.schedule_log):
+            self._apply_schedule(t, est.wind_speed_anemometer)
 
         self._reel_in_speed = self._schedule_reel_in(est)
         self._reel_in_scale = self._reel_in(phi_rel, est.r, est.wind_speed)
@@ -269,6 +292,36 @@ class Supervisor:
         if self.rp.controller == "velocity_angle":
             return self._velocity_angle(t, est, phi_rel)
         return self._elevation(t, est)
+
+    def _apply_schedule(self, t: float, w: float) -> None:
+        """The schedule's settings at the estimated wind ``w`` [m/s] (at the anemometer
+        height; NaN: not known yet, tried again next step) for this cycle; logged in
+        :attr:`schedule_log` as ``(t, w)``.
+
+        Between two points the settings are interpolated; the reel-in table of the
+        interpolated settings is not solved in flight: the tables of the two points are
+        blended with the same weight (:class:`BlendedTable`). Settings that are refused as a
+        whole (which linear interpolation of valid points does not give for the current
+        rules) leave the previous ones in force.
+        """
+        if not w == w:
+            return
+        self._schedule_due = False
+        i, j, a = self.schedule.weights(w)
+        try:
+            params = apply_settings(self.base, self.schedule.at(w))
+        except ConfigError:
+            return
+        ti, tj = self._points[i][1], self._points[j][1]
+        table = ti if (i == j or ti is None or tj is None) else BlendedTable(ti, tj, a)
+        self.params, self.c = params, params.control
+        self.rp, self.reel = self.c.retraction, self.c.reeling
+        self.design = design_elevation(params)
+        self.table = table
+        self._schedule_key = self._border_memo = None
+        self._reel_out_factor = self.reel.traction_torque_factor
+        self.scheduled_wind = w
+        self.schedule_log.append((t, w))
 
     def _settled(self, t: float, est: Estimate, phi_rel: float) -> bool:
         """The transition's hand-over test: the wing has been nearly static near ``theta_ref``
@@ -424,6 +477,7 @@ class Supervisor:
             k1,
             k2,
             self._integral,
+            self._reel_out_factor,
         )
         self.last = out
         return out
@@ -632,3 +686,40 @@ class Supervisor:
                 raw = ff + self._integral - (k1 * x1 + k2 * x2)
         delta = self._sat(s * raw, lim)
         return self._out(t, MODE_ELEVATION, delta, math.nan, x1, math.nan, math.nan, s * ff, k1, k2)
+
+
+def _needs_table(params: SystemParams) -> bool:
+    """Whether the supervisor reads the reel-in table with these settings."""
+    c = params.control
+    return c.reeling.reel_in_schedule == "wind" or c.transition.operating_point == "equilibrium"
+
+
+class BlendedTable:
+    """The reel-in table between two of a schedule's points: each reading is ``(1 - a)`` times
+    the first table's plus ``a`` times the second's (NaN where either has none), the weight of
+    the settings' interpolation. An approximation of the table of the interpolated settings,
+    which takes seconds to solve."""
+
+    def __init__(self, first: ReelInTable, second: ReelInTable, a: float):
+        self.first, self.second, self.a = first, second, a
+        self.theta = (1.0 - a) * first.theta + a * second.theta
+
+    def _blend(self, x: float, y: float) -> float:
+        return (1.0 - self.a) * x + self.a * y
+
+    def max_reel_in(self, wind_speed: float, r: float) -> float:
+        return self._blend(
+            self.first.max_reel_in(wind_speed, r), self.second.max_reel_in(wind_speed, r)
+        )
+
+    def speed_for_azimuth(self, wind_speed: float, r: float, azimuth: float) -> float:
+        return self._blend(
+            self.first.speed_for_azimuth(wind_speed, r, azimuth),
+            self.second.speed_for_azimuth(wind_speed, r, azimuth),
+        )
+
+    def static_azimuth(self, wind_speed: float, r: float, speed: float) -> float:
+        return self._blend(
+            self.first.static_azimuth(wind_speed, r, speed),
+            self.second.static_azimuth(wind_speed, r, speed),
+        )
