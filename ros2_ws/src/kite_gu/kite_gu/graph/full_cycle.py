@@ -296,6 +296,16 @@ def run(
     cycles = p.control.supervisor.cycles
     env = isolated_env(env=env)
     join(env)
+    if sc.schedule is not None:
+        # the reel-in tables of the schedule's points (seconds each when not cached): solved
+        # here, so the controller reads them from the disk cache at its start
+        from kite_gu.core import control as ctl
+        from kite_gu.core.ground_view import ground_view
+
+        t0 = time.perf_counter()
+        ctl.schedule_points(ground_view(p), sc.schedule)
+        n = len(sc.schedule.wind_speed)
+        say(f"the settings schedule's {n} points ready ({time.perf_counter() - t0:.1f} s)")
     node_args = itf.namespace_args(opts.namespace)
     with Graph(out / "logs", env=env, say=say, node_args=node_args) as g:
         nodes = start_nodes(

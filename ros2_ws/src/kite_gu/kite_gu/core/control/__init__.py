@@ -161,11 +161,7 @@ class Supervisor:
         self.schedule_log: list[tuple[float, float]] = []  # (t, wind) of each application
         # a schedule's settings at each of its points, with their reel-in tables, made once
         # (a table takes seconds to solve: none is solved in flight, see _apply_schedule)
-        self._points: list[tuple[SystemParams, ReelInTable | None]] = []
-        if schedule is not None:
-            for k in range(len(schedule.wind_speed)):
-                pk = apply_settings(params, schedule.point(k))
-                self._points.append((pk, reel_in_table(pk) if _needs_table(pk) else None))
+        self._points = schedule_points(params, schedule) if schedule is not None else []
         self.reset()
 
     def reset(self, phase: str = TRACTION) -> None:
@@ -686,6 +682,20 @@ class Supervisor:
                 raw = ff + self._integral - (k1 * x1 + k2 * x2)
         delta = self._sat(s * raw, lim)
         return self._out(t, MODE_ELEVATION, delta, math.nan, x1, math.nan, math.nan, s * ff, k1, k2)
+
+
+def schedule_points(
+    params: SystemParams, schedule: Schedule
+) -> list[tuple[SystemParams, ReelInTable | None]]:
+    """The parameters at each of the schedule's points and their reel-in tables (solved once
+    and cached on disk, :func:`~kite_gu.core.reel_limit.reel_in_table`: seconds each; a
+    launcher calls this before starting the controller, so the node reads them from the
+    cache). ``params`` may be a ground view."""
+    out = []
+    for k in range(len(schedule.wind_speed)):
+        pk = apply_settings(params, schedule.point(k))
+        out.append((pk, reel_in_table(pk) if _needs_table(pk) else None))
+    return out
 
 
 def _needs_table(params: SystemParams) -> bool:
