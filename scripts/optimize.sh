@@ -6,9 +6,11 @@
 # the options (docs/optimization.md).
 #
 #   scripts/optimize.sh --wind-speed 5 --out DIR [--seeds 3] [--generations 20] [--jobs 2]
+#   scripts/optimize.sh --schedule [3,4,...,10] --out DIR ...   # a search per wind, a schedule
 #
 # Leaves DIR/journal.jsonl (the same command again resumes from it), DIR/best.json and
-# DIR/best.params.yaml.
+# DIR/best.params.yaml; with --schedule DIR/w<W>/ per wind and DIR/schedule.yaml (for
+# --schedule of scripts/run.sh and scripts/full_cycle.sh).
 set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

@@ -1,0 +1,90 @@
+"""kite_gu.optimize.compare and scripts/compare_settings.sh: the three settings, the pooled
+power (the optimizer's objective) by hand, the journal, refusals."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from kite_gu.core.metrics import CycleMetrics
+from kite_gu.optimize import compare
+
+
+def _cycle(k: int, start: float, end: float, net: float, complete: bool = True) -> CycleMetrics:
+    v = {f.name: math.nan for f in dataclasses.fields(CycleMetrics)}
+    v.update(cycle=k, start=start, end=end, complete=complete, net_energy=net)
+    v["min_elevation"] = 0.3 + 0.1 * k
+    return CycleMetrics(**v)
+
+
+def test_rows_and_pooling_by_hand():
+    """Two seeds: 10 kJ in 50 s + (6 kJ in 40 s, an incomplete cycle left out) -> 16 kJ /
+    90 s = 177.8 W; the lowest elevation over both."""
+    a = compare.row_of("paper", 5.0, 1, [_cycle(1, 0, 50, 1e4)], 1, "cycles", 1.0)
+    b = compare.row_of(
+        "paper", 5.0, 2, [_cycle(1, 0, 40, 6e3), _cycle(2, 40, 90, 9e3, False)], 2, "x", 1.0
+    )
+    assert (a["energy_j"], a["duration_s"], a["complete_cycles"]) == (1e4, 50.0, 1)
+    assert (b["energy_j"], b["duration_s"], b["complete_cycles"]) == (6e3, 40.0, 1)
+    p = compare.pooled([a, b])[("paper", 5.0)]
+    assert p["power_w"] == pytest.approx(16e3 / 90.0)
+    assert (p["complete"], p["wanted"], p["n"]) == (2, 3, 2)
+    assert p["min_elevation"] == pytest.approx(0.4)
+    md = compare.table([a, b], ["paper", "defaults"], [5.0])
+    assert "| 5 | 177.8 (2/3) | - |" in md
+
+
+def test_the_three_settings():
+    plan = compare.Plan(Path("/nonexistent.yaml"), (5.0,), (7,))
+    with pytest.raises(Exception, match="nonexistent"):
+        plan.scenario("optimized", 5.0, 7)  # the schedule file is read
+    paper = plan.scenario("paper", 5.0, 7)
+    default = plan.scenario("defaults", 5.0, 7)
+    assert paper.params.control.reeling.reel_in_schedule == "fixed"
+    assert default.params.control.reeling.reel_in_schedule == "wind"
+    assert paper.schedule is None and default.schedule is None
+    assert (paper.params.sim.seed, paper.params.wind.speed) == (7, 5.0)
+    assert paper.params.control.supervisor.cycles == 2
+    with pytest.raises(ValueError, match="unknown setting"):
+        plan.scenario("best", 5.0, 7)
+
+
+def test_a_tiny_comparison_in_process_from_the_command_line(tmp_path):
+    sched = tmp_path / "s.yaml"
+    sched.write_text("schedule:\n  wind_speed: [5.0]\n  reel_out_factor: [1.6]\n")
+    out = tmp_path / "cmp"
+    args = ["--schedule", str(sched), "--winds", "5", "--seeds", "9", "--cycles", "1"]
+    args += ["--in-process", "--set", "control.supervisor.max_length=80", "--out", str(out)]
+    cmd = [sys.executable, "-m", "kite_gu.apps.compare_settings", *args]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr[-3000:]
+    data = json.loads((out / "compare.json").read_text())
+    rows = data["rows"]
+    assert sorted(r["setting"] for r in rows) == ["defaults", "optimized", "paper"]
+    for r in rows:
+        assert r["complete_cycles"] == 1 and r["energy_j"] > 0.0, r
+    pool = {(q["setting"], q["wind_speed"]): q for q in data["pooled"]}
+    for r in rows:
+        want = r["energy_j"] / r["duration_s"]
+        assert pool[(r["setting"], 5.0)]["power_w"] == pytest.approx(want)
+    # the factor 1.6 is flown: another flight than the defaults'
+    by = {r["setting"]: r for r in rows}
+    assert by["optimized"]["energy_j"] != by["defaults"]["energy_j"]
+    assert (out / "power_per_wind.png").stat().st_size > 0
+    assert "| 5 |" in (out / "compare.md").read_text()
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0 and "[compare] [" not in again.stderr  # nothing flown again
+    bad = subprocess.run(
+        [sys.executable, "-m", "kite_gu.apps.compare_settings", "--schedule", str(sched)]
+        + ["--winds", "6,5"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert bad.returncode == 2 and "increasing" in bad.stderr
