@@ -105,6 +105,23 @@ def violations(
     return out
 
 
+def prepare(job: Job) -> float:
+    """Solve the reel-in table ``job``'s setting flies with (cached on disk, seconds to solve,
+    the same for all its seeds): run once per setting before its seeds, so the workers do not
+    solve it side by side. Returns the wall time [s]; a refused setting does nothing."""
+    from kite_gu.core.control import solve_table
+
+    t0 = time.perf_counter()
+    try:
+        params = var.apply(
+            scenario.build(job.base, seed=int(job.seed)).params, job.x, job.variables
+        )
+    except Exception:  # noqa: BLE001 - refused: fly() reports it
+        return 0.0
+    solve_table(params)
+    return time.perf_counter() - t0
+
+
 def fly(job: Job) -> dict[str, Any]:
     """Fly one seed of one setting in-process; the row :func:`combine` pools."""
     from kite_gu.core import runner

@@ -164,6 +164,13 @@ def _evaluate(
                 jobs.append(obj.Job(setup.base, x, s, setup.variables))
     counts["reused"] += len(xs) * len(setup.seeds) - len(jobs)
     if jobs:
+        # each setting's reel-in table first (one job per setting), then every seed reads it
+        # from the disk cache: otherwise two workers solve the same table side by side
+        firsts = list({j.x: j for j in jobs}.values())
+        bar = Progress(
+            len(firsts), len(firsts), prefix=f"[optimize] generation {generation} tables: "
+        )
+        run(obj.prepare, firsts, lambda i, wall: bar.advance(1.0, f"{wall:.1f} s"), bar)
         bar = Progress(len(jobs), len(jobs), prefix=f"[optimize] generation {generation}: ")
 
         def done(i: int, row: dict[str, Any]) -> None:

@@ -698,6 +698,14 @@ def schedule_points(
     return out
 
 
+def solve_table(params: SystemParams) -> ReelInTable | None:
+    """The reel-in table a supervisor with these parameters reads (None if it reads none),
+    solved now and cached on disk: a sweep solves each setting's table once before its
+    seeds fly, instead of in each of them at once."""
+    params = ground_view(params)
+    return reel_in_table(params) if _needs_table(params) else None
+
+
 def _needs_table(params: SystemParams) -> bool:
     """Whether the supervisor reads the reel-in table with these settings."""
     c = params.control
