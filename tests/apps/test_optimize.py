@@ -223,10 +223,17 @@ def test_bad_options_are_refused_with_exit_2(args, why):
     assert p.returncode == 2 and why in p.stderr, p.stderr
 
 
-def test_an_out_directory_holding_something_else_is_refused(tmp_path: Path):
+@pytest.mark.parametrize(
+    ("args", "why"),
+    [
+        (("--wind-speed", "5"), "holds no journal.jsonl"),
+        (("--schedule", "4,6"), "holds no schedule.json or w*/journal.jsonl"),
+    ],
+)
+def test_an_out_directory_holding_something_else_is_refused(tmp_path: Path, args, why):
     (tmp_path / "bag").mkdir()
-    p = _cli("--wind-speed", "5", "--out", str(tmp_path))
-    assert p.returncode == 2 and "holds no journal" in p.stderr, p.stderr
+    p = _cli(*args, "--out", str(tmp_path))
+    assert p.returncode == 2 and why in p.stderr, p.stderr
 
 
 def test_a_schedule_of_two_winds_from_the_command_line(tmp_path: Path):
@@ -254,7 +261,10 @@ def test_a_schedule_of_two_winds_from_the_command_line(tmp_path: Path):
         best = json.loads((out / f"w{w}" / "best.json").read_text())["best"]
         assert best["feasible"] and sched.point(k) == pytest.approx(best["settings"])
     assert [name for name, _ in sched.settings] == [name for name, _ in sch.SETTINGS]
-    # started again: every flight comes from the journals
+    # cut before its end (the winds' journals, no schedule yet), started again: every flight
+    # comes from the journals and the same schedule is written
+    (out / "schedule.json").unlink()
+    (out / "schedule.yaml").unlink()
     again = subprocess.run(
         [sys.executable, "-m", "kite_gu.apps.optimize", *args],
         capture_output=True,

@@ -180,10 +180,14 @@ def _summary(e: obj.Evaluation) -> dict:
     }
 
 
-def _check_out(out: Path | None, holds: str) -> None:
-    """An existing ``--out`` must be a search's own directory (``holds`` is in it)."""
-    if out is not None and out.exists() and not (out / holds).exists() and any(out.iterdir()):
-        raise ConfigError(f"--out: {out} exists and holds no {holds} of a search")
+def _check_out(out: Path | None, *holds: str) -> None:
+    """An existing ``--out`` must be a search's own directory (a file matching one of the
+    glob patterns ``holds`` is in it: an interrupted schedule search has its winds' journals
+    and no schedule.json yet)."""
+    if out is None or not out.exists() or not any(out.iterdir()):
+        return
+    if not any(next(out.glob(h), None) is not None for h in holds):
+        raise ConfigError(f"--out: {out} exists and holds no {' or '.join(holds)} of a search")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -194,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.schedule is not None:
             setups = [setup_of(args, w) for w in args.schedule]  # every option checked first
-            _check_out(args.out, "schedule.json")
+            _check_out(args.out, "schedule.json", "w*/journal.jsonl")
         else:
             setups = [setup_of(args)]
             _check_out(args.out, "journal.jsonl")
