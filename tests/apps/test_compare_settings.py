@@ -80,6 +80,15 @@ def test_a_tiny_comparison_in_process_from_the_command_line(tmp_path):
     assert "| 5 |" in (out / "compare.md").read_text()
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0 and "[compare] [" not in again.stderr  # nothing flown again
+    # the journal's flights are of this plan only: another turbulence, or another schedule's
+    # content for the optimized setting, is refused before anything flies
+    other = subprocess.run(cmd + ["--turbulence", "0.2"], capture_output=True, text=True)
+    assert other.returncode == 2, other.stderr[-2000:]
+    assert "flown with another plan (turbulence 0.1 there, 0.2 here)" in other.stderr
+    sched.write_text("schedule:\n  wind_speed: [5.0]\n  reel_out_factor: [1.7]\n")
+    other = subprocess.run(cmd, capture_output=True, text=True)
+    assert other.returncode == 2 and "optimized at W0 5 seed 9" in other.stderr
+    assert "schedule_sha256" in other.stderr and "[compare] [" not in other.stderr
     bad = subprocess.run(
         [sys.executable, "-m", "kite_gu.apps.compare_settings", "--schedule", str(sched)]
         + ["--winds", "6,5"],
@@ -88,3 +97,31 @@ def test_a_tiny_comparison_in_process_from_the_command_line(tmp_path):
         timeout=60,
     )
     assert bad.returncode == 2 and "increasing" in bad.stderr
+
+
+def test_a_row_cut_in_the_middle_is_flown_again(tmp_path):
+    """The journal's last line cut (the run stopped while writing it): that flight is flown
+    again, the rows before it are kept; a bad line before the last is refused."""
+    sched = tmp_path / "s.yaml"
+    sched.write_text("schedule:\n  wind_speed: [5.0]\n  reel_out_factor: [1.6]\n")
+    plan = compare.Plan(sched, (5.0,), (1, 2), settings=("paper",))
+    flown = []
+
+    def fly(plan, s, w, seed, out):
+        flown.append(seed)
+        return compare.row_of(s, w, seed, [_cycle(1, 0, 50, 1e4 * seed)], 1, "cycles", 0.1)
+
+    out = tmp_path / "cmp"
+    compare.run(plan, out, fly, say=lambda t: None)
+    assert flown == [1, 2]
+    journal = out / "rows.jsonl"
+    lines = journal.read_text().splitlines()
+    journal.write_text(lines[0] + "\n" + lines[1][: len(lines[1]) // 2])
+    rows = compare.run(plan, out, fly, say=lambda t: None)
+    assert flown == [1, 2, 2]
+    assert [r["seed"] for r in rows] == [1, 2]
+    assert len(journal.read_text().splitlines()) == 2
+    assert compare.pooled(rows)[("paper", 5.0)]["power_w"] == pytest.approx(3e4 / 100.0)
+    journal.write_text("{cut\n" + journal.read_text())
+    with pytest.raises(compare.ConfigError, match="line 1 is not a row"):
+        compare.run(plan, out, fly, say=lambda t: None)

@@ -10,7 +10,10 @@ full_cycle run with its bag) or ``--in-process``. Use seeds the optimization did
 (it used 1..N). Leaves DIR/compare.md (mean power per wind and setting, the complete cycles),
 DIR/compare.json (pooled and per flight, the time taken), DIR/power_per_wind.png, and per
 flight DIR/<setting>_w<W>_s<S>/ (graph runs). Started again with the same DIR, the flights
-in DIR/rows.jsonl are not flown again. Exit 0, 2 on a bad option.
+in DIR/rows.jsonl are not flown again; a flight there flown with another plan (turbulence,
+cycles, --set, graph or in-process, the schedule's content for ``optimized``) is refused.
+SIGINT or SIGTERM stops a graph flight's nodes; the flights done stay in DIR/rows.jsonl.
+Exit 0, 2 on a bad option or another plan's journal, 128+N on signal N.
 """
 
 from __future__ import annotations
@@ -22,7 +25,12 @@ from pathlib import Path
 from kite_gu import scenario
 from kite_gu.core.errors import ConfigError
 from kite_gu.graph import rundir
+from kite_gu.graph.processes import Interrupted, interrupt_on_signals
 from kite_gu.optimize import compare
+
+
+def _say(text: str) -> None:
+    print(f"[compare] {text}", file=sys.stderr, flush=True)
 
 
 def _list(kind):
@@ -97,7 +105,15 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out = args.out if args.out is not None else rundir.output_dir(None, args.default_out, "")
     fly = compare.fly_in_process if args.in_process else compare.fly_graph
-    compare.run(plan, out, fly, say=lambda t: print(f"[compare] {t}", file=sys.stderr, flush=True))
+    try:
+        with interrupt_on_signals():  # a graph flight's nodes stopped on SIGINT and SIGTERM
+            compare.run(plan, out, fly, say=_say)
+    except ConfigError as exc:
+        print(f"{ap.prog}: error: {exc}", file=sys.stderr)
+        return 2
+    except Interrupted as exc:
+        _say(f"interrupted ({exc}); the flights done are in {out / 'rows.jsonl'}")
+        return exc.exit_code
     print((out / "compare.md").read_text(), end="")
     print(f"{out / 'compare.md'}, {out / 'compare.json'}, {out / 'power_per_wind.png'}")
     return 0

@@ -19,6 +19,7 @@ energy of the complete cycles over their duration, pooled over the seeds.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import time
@@ -28,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from kite_gu import scenario
+from kite_gu.core.errors import ConfigError
 from kite_gu.core.metrics import CycleMetrics
 
 from .objective import cycle_energy
@@ -55,6 +57,20 @@ class Plan:
 
     def flights(self) -> list[tuple[str, float, int]]:
         return [(s, w, k) for w in self.winds for s in self.settings for k in self.seeds]
+
+    def flown_with(self, setting: str, mode: str) -> dict[str, Any]:
+        """What a flight of ``setting`` depends on besides its wind and seed (kept in its row,
+        so a resumed comparison never pools flights of another plan): the turbulence, the
+        cycles, the ``--set`` items, graph or in-process, and the schedule's content."""
+        fw: dict[str, Any] = {
+            "turbulence": self.turbulence,
+            "cycles": self.cycles,
+            "sets": list(self.sets),
+            "mode": mode,
+        }
+        if setting == "optimized":
+            fw["schedule_sha256"] = hashlib.sha256(self.schedule.read_bytes()).hexdigest()
+        return fw
 
     def scenario(self, setting: str, wind: float, seed: int) -> scenario.Scenario:
         if setting not in SETTINGS:
@@ -205,22 +221,67 @@ def figure(rows: Sequence[dict], settings: Sequence[str], winds: Sequence[float]
     return fig
 
 
+def read_rows(journal: Path) -> list[dict]:
+    """The rows of ``journal`` (none if it does not exist). A last line cut in the middle (the
+    run stopped while writing it) is dropped from the file, so its flight is flown again; a bad
+    line before the last is refused."""
+    if not journal.exists():
+        return []
+    lines = journal.read_text().splitlines()
+    rows = []
+    for i, line in enumerate(lines):
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError:
+            if i < len(lines) - 1:
+                raise ConfigError(f"{journal}: line {i + 1} is not a row: {line[:60]!r}") from None
+            journal.write_text("".join(x + "\n" for x in lines[:i]))
+    return rows
+
+
+def _check_plan(rows: Sequence[dict], plan: Plan, mode: str, journal: Path) -> None:
+    """Refuse a journal whose flights of this plan's settings were flown with another plan."""
+    for r in rows:
+        if r["setting"] not in plan.settings:
+            continue
+        want = plan.flown_with(r["setting"], mode)
+        got = r.get("flown_with")
+        if got != want:
+            diff = (
+                "no record of what it was flown with"
+                if got is None
+                else ", ".join(
+                    f"{k} {got.get(k)!r} there, {v!r} here"
+                    for k, v in want.items()
+                    if got.get(k) != v
+                )
+            )
+            raise ConfigError(
+                f"{journal}: {r['setting']} at W0 {r['wind_speed']:g} seed {r['seed']} was "
+                f"flown with another plan ({diff}); use another --out"
+            )
+
+
 def run(
     plan: Plan,
     out: Path,
     fly: Callable[[Plan, str, float, int, Path], dict] = fly_graph,
     say: Callable[[str], None] = print,
 ) -> list[dict]:
-    """Fly the plan into ``out`` (a flight already in ``out/rows.jsonl`` is not flown again),
-    then write ``out/compare.json``, ``out/compare.md`` and ``out/power_per_wind.png``."""
+    """Fly the plan into ``out`` (a flight already in ``out/rows.jsonl`` is not flown again;
+    one of another plan there is refused, :class:`ConfigError`), then write
+    ``out/compare.json``, ``out/compare.md`` and ``out/power_per_wind.png``."""
     out.mkdir(parents=True, exist_ok=True)
     journal = out / "rows.jsonl"
-    rows = [json.loads(x) for x in journal.read_text().splitlines()] if journal.exists() else []
+    mode = "in-process" if fly is fly_in_process else "graph"
+    rows = read_rows(journal)
+    _check_plan(rows, plan, mode, journal)
     done = {(r["setting"], r["wind_speed"], r["seed"]) for r in rows}
     t0 = time.perf_counter()
     todo = [f for f in plan.flights() if f not in done]
     for k, (s, w, seed) in enumerate(todo, 1):
         r = fly(plan, s, w, seed, out / f"{s}_w{w:g}_s{seed}")
+        r["flown_with"] = plan.flown_with(s, mode)
         rows.append(r)
         with journal.open("a") as fh:
             fh.write(json.dumps(r, allow_nan=True) + "\n")
@@ -231,6 +292,7 @@ def run(
             f"{r['wall_s']:.0f} s"
         )
     wall = time.perf_counter() - t0
+    rows = [r for r in rows if (r["setting"], r["wind_speed"], r["seed"]) in set(plan.flights())]
     (out / "compare.md").write_text(table(rows, plan.settings, plan.winds))
     pool = pooled(rows)
     (out / "compare.json").write_text(
