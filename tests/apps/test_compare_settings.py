@@ -38,6 +38,11 @@ def test_rows_and_pooling_by_hand():
     assert p["min_elevation"] == pytest.approx(0.4)
     md = compare.table([a, b], ["paper", "defaults"], [5.0])
     assert "| 5 | 177.8 (2/3) | - |" in md
+    # a wing below the envelope's 0.25 rad is named in the cell
+    c = compare.row_of("defaults", 5.0, 1, [_cycle(1, 0, 50, 1e4)], 1, "cycles", 1.0)
+    c["min_elevation"] = 0.074
+    md = compare.table([a, b, c], ["paper", "defaults"], [5.0])
+    assert "| 5 | 177.8 (2/3) | 200.0 (1/1, lowest 0.074 rad) |" in md
 
 
 def test_the_three_settings():

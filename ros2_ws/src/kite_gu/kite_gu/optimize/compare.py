@@ -32,7 +32,7 @@ from kite_gu import scenario
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.metrics import CycleMetrics
 
-from .objective import cycle_energy
+from .objective import _min_elevation, cycle_energy
 
 SETTINGS: dict[str, tuple[str, ...]] = {
     "optimized": (),
@@ -173,8 +173,14 @@ def pooled(rows: Sequence[dict]) -> dict[tuple[str, float], dict[str, Any]]:
     return out
 
 
+def below_envelope(p: dict[str, Any]) -> bool:
+    """The pooled cell's wing went below the envelope's minimum elevation (0.25 rad)."""
+    return math.isfinite(p["min_elevation"]) and p["min_elevation"] < _min_elevation()
+
+
 def table(rows: Sequence[dict], settings: Sequence[str], winds: Sequence[float]) -> str:
-    """Markdown: mean power per wind and setting, with the complete cycles."""
+    """Markdown: mean power per wind and setting, with the complete cycles, and the lowest
+    elevation where it is below the envelope's minimum."""
     pool = pooled(rows)
     head = "| W0 [m/s] | " + " | ".join(f"{s} [W] (cycles)" for s in settings) + " |"
     lines = [head, "|---|" + "---|" * len(settings)]
@@ -186,7 +192,8 @@ def table(rows: Sequence[dict], settings: Sequence[str], winds: Sequence[float])
                 cells.append("-")
                 continue
             power = "no complete cycle" if math.isnan(p["power_w"]) else f"{p['power_w']:.1f}"
-            cells.append(f"{power} ({p['complete']}/{p['wanted']})")
+            low = f", lowest {p['min_elevation']:.3f} rad" if below_envelope(p) else ""
+            cells.append(f"{power} ({p['complete']}/{p['wanted']}{low})")
         lines.append(f"| {w:g} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -203,10 +210,15 @@ def figure(rows: Sequence[dict], settings: Sequence[str], winds: Sequence[float]
         ax.plot(winds, ps, marker=marker, label=s)
         for w in winds:
             p = pool.get((s, w))
+            notes = []
             if p is not None and p["complete"] < p["wanted"]:
+                notes.append(f"{p['complete']}/{p['wanted']}")
+            if p is not None and below_envelope(p):
+                notes.append(f"lowest {p['min_elevation']:.2f} rad")
+            if notes:
                 y = p["power_w"] if math.isfinite(p["power_w"]) else 0.0
                 ax.annotate(
-                    f"{p['complete']}/{p['wanted']}",
+                    ", ".join(notes),
                     (w, y),
                     textcoords="offset points",
                     xytext=(4, -12),
@@ -214,7 +226,11 @@ def figure(rows: Sequence[dict], settings: Sequence[str], winds: Sequence[float]
                 )
     ax.set_xlabel("wind speed W0 at the anemometer [m/s]")
     ax.set_ylabel("mean cycle power, net [W]")
-    ax.set_title("held-out seeds; n/m: complete cycles where not all")
+    ax.set_title(
+        f"held-out seeds; n/m: complete cycles where not all; lowest elevation where below "
+        f"{_min_elevation():g} rad",
+        fontsize=9,
+    )
     ax.legend()
     ax.grid(True, alpha=0.3)
     fig.savefig(path, dpi=120)
