@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 from pathlib import Path
 
@@ -243,6 +244,12 @@ def test_a_settings_schedule_flies_through_the_graph_on_the_estimated_wind(tmp_p
     w = 4.0 + (factor[set_at[0]] - 1.2) / 0.8 * 4.0  # the wind the factor was picked at
     assert 5.7 < w < 6.3, w  # the biased estimate, not the simulated 5 m/s
     want = sched.at(w)
+    # the controller's log says what it picked, on which estimate, once per traction start
+    log = (out / "logs" / "controller_node.log").read_text()
+    picks = re.findall(r"schedule at t = ([\d.]+) s, estimated W0 ([\d.]+) m/s: (.*)", log)
+    assert len(picks) == 1, log[-2000:]
+    assert abs(float(picks[0][1]) - w) < 0.01
+    assert f"reel_out_factor {factor[set_at[0]]:.4g}" in picks[0][2]
     theta_ref = st.position[set_at[0] :, col["theta_ref"]]
     assert np.allclose(theta_ref, want["control.theta_ref"])
     # the line turned at the scheduled max_length (the supervisor's own estimate of r)

@@ -104,8 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"elevation law: {res.design.note}; feed-forward {rp.feedforward}")
     print(format_table(res.cycles))
     for t, w in res.info.get("schedule_log", ()):
-        got = ", ".join(f"{k.rsplit('.', 1)[1]} {v:.4g}" for k, v in sc.schedule.at(w).items())
-        print(f"schedule at t = {t:.1f} s, estimated W0 {w:.2f} m/s: {got}")
+        print(sc.schedule.describe(t, w))
     done = [c for c in res.cycles if c.complete]
     net = sum(c.net_energy for c in done)
     print(

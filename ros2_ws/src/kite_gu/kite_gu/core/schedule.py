@@ -82,6 +82,14 @@ class Schedule:
         i, j, a = self.weights(w)
         return {PATHS[name]: (1.0 - a) * xs[i] + a * xs[j] for name, xs in self.settings}
 
+    def describe(self, t: float, w: float) -> str:
+        """One line for a pick at time ``t`` [s] on the estimated wind ``w`` [m/s]: the
+        settings flown from then on, under the file's names (what ``run.sh`` prints and the
+        controller node logs)."""
+        i, j, a = self.weights(w)
+        got = ", ".join(f"{name} {(1.0 - a) * xs[i] + a * xs[j]:.4g}" for name, xs in self.settings)
+        return f"schedule at t = {t:.1f} s, estimated W0 {w:.2f} m/s: {got}"
+
     def point(self, k: int) -> dict[str, float]:
         """``{parameter path: value}`` at the ``k``-th wind point."""
         return {PATHS[name]: xs[k] for name, xs in self.settings}

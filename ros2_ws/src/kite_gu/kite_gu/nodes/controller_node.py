@@ -94,6 +94,7 @@ class ControllerNode(KiteNode):
         )
         self._scale = math.nan
         self._speed = math.nan
+        self._picks = 0  # the supervisor's schedule picks logged
         # header.frame_id: this process as the command's source (sim_node arbitrates)
         self._cmd_wire = codecs.steering_cmd_wire(fastmsg.source_id(self.get_name()))
         self._state_wire = codecs.controller_state_wire()  # frame gu, the mode as mode_code
@@ -179,6 +180,7 @@ class ControllerNode(KiteNode):
             setattr(sup, attr, getattr(self.sup, attr))
         sup._started = self.sup._started
         self.sup = sup
+        self._picks = 0
         self.get_logger().info("control settings changed and applied")
 
     def _publish_phase(self, phase: str) -> None:
@@ -251,6 +253,10 @@ class ControllerNode(KiteNode):
         self._last_ns = ns
         out = self.sup.update(est.t, est)
         self.last = out
+        if self.schedule is not None:
+            for t, w in self.sup.schedule_log[self._picks :]:
+                self.get_logger().info(self.schedule.describe(t, w))
+            self._picks = len(self.sup.schedule_log)
         self._last_stamp = (sec, nsec)
         # phase and reel-in scale before the command: the reeling uses them for the next drum
         # sample, which the ground unit publishes only once this command has arrived
