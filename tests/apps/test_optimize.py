@@ -128,6 +128,32 @@ def test_the_constraints_of_a_hand_made_run():
     assert v["slack"] == pytest.approx((2.5 - 2.0) / 2.0)  # two cycles wanted: 2 s allowed
 
 
+def test_a_drum_held_at_its_limit_keeps_the_limit():
+    """A power-capped reel-out peaks at the limit to a rounding error (2.2e-16 over it, seen at
+    W0 = 8, 9 and 10 m/s): that keeps the constraint; 1e-6 over does not. Rows of a journal written
+    before the tolerance are pooled with it."""
+    p = SystemParams()
+    pmax = p.main_drum.power_max
+    series = {
+        "t": np.arange(10) * 0.01,
+        "theta": np.full(10, 0.5),
+        "motor_torque": np.full(10, 100.0),
+        "power": np.full(10, pmax),
+        "force": np.full(10, 500.0),
+    }
+    series["power"][3] = pmax * (1.0 + 2.220446049250313e-16)
+    series["motor_torque"][4] = np.nextafter(p.main_drum.torque_max, np.inf)
+    v = obj.violations(series, [_cycle(1, 0.0, 10.0, 1e3)], 1, p)
+    assert v["power"] == 0.0 and v["torque"] == 0.0
+    series["power"][3] = pmax * (1.0 + 1e-6)
+    assert obj.violations(series, [_cycle(1, 0.0, 10.0, 1e3)], 1, p)["power"] > 0.0
+    row = {"energy": 1e4, "duration": 50.0, "violations": {"power": 6.66e-16, "torque": 0.0}}
+    old = obj.combine((1.0,), [row])
+    assert old.feasible and old.violations["power"] == 0.0
+    row["violations"]["power"] = 0.01
+    assert not obj.combine((1.0,), [row]).feasible
+
+
 # ------------------------------------------------------------------------------ the search
 #: a cheap search: two variables, one short cycle (50 -> 80 m), no turbulence, a poor start
 TINY_VARS = (var.VARIABLES[0], var.VARIABLES[1])  # reel_out_factor, target_elevation

@@ -48,6 +48,19 @@ PENALTY = 1.0e5
 CYCLE_TIME_LIMIT = 400.0
 """[s] of sim time each flown cycle may take before the run is cut (then it is incomplete)"""
 CONSTRAINTS = ("complete", "min_elevation", "torque", "power", "slack", "line_range")
+LIMIT_TOLERANCE = 1e-9
+"""relative: a peak of drum torque or power within this share over its limit is the limit. The
+reeling caps the drum at its power limit (kite_gu.core.reel_limit), so a capped reel-out
+peaks at the limit itself, computed to a rounding error over it (2.2e-16 seen at W0 = 8, 9
+and 10 m/s); without the tolerance every power-capped flight counted as infeasible"""
+LIMITS = ("torque", "power")
+"""the constraints :data:`LIMIT_TOLERANCE` applies to"""
+
+
+def _limit(v: float) -> float:
+    """A drum limit's violation with :data:`LIMIT_TOLERANCE` applied (also to the rows of a
+    journal written before it, in :func:`combine`)."""
+    return v if v > LIMIT_TOLERANCE else 0.0
 
 
 def _min_elevation() -> float:
@@ -95,8 +108,8 @@ def violations(
     power = np.abs(np.asarray(series["power"], dtype=float))
     torque, power = torque[np.isfinite(torque)], power[np.isfinite(power)]
     tmax, pmax = params.main_drum.torque_max, params.main_drum.power_max
-    out["torque"] = max(0.0, float(np.max(torque, initial=0.0)) / tmax - 1.0)
-    out["power"] = max(0.0, float(np.max(power, initial=0.0)) / pmax - 1.0)
+    out["torque"] = _limit(max(0.0, float(np.max(torque, initial=0.0)) / tmax - 1.0))
+    out["power"] = _limit(max(0.0, float(np.max(power, initial=0.0)) / pmax - 1.0))
     force = np.asarray(series["force"], dtype=float)
     dt = 1.0 / params.control.rate
     allowed = SLACK_ALLOWED * max(wanted, 1)
@@ -182,7 +195,7 @@ def combine(x: Sequence[float], rows: Sequence[dict[str, Any]]) -> Evaluation:
     total: dict[str, float] = {}
     for r in rows:
         for k, v in r["violations"].items():
-            total[k] = total.get(k, 0.0) + float(v)
+            total[k] = total.get(k, 0.0) + (_limit(float(v)) if k in LIMITS else float(v))
     feasible = bool(rows) and all(v <= 0.0 for v in total.values())
     power = energy / duration if duration > 0.0 else math.nan
     return Evaluation(tuple(float(v) for v in x), power, feasible, total, list(rows))
