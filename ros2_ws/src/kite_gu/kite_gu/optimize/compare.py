@@ -255,12 +255,13 @@ def read_rows(journal: Path) -> list[dict]:
     return rows
 
 
-def _check_plan(rows: Sequence[dict], plan: Plan, mode: str, journal: Path) -> None:
-    """Refuse a journal whose flights of this plan's settings were flown with another plan."""
+def _check_plan(rows: Sequence[dict], flown_with: dict[str, dict], journal: Path) -> None:
+    """Refuse a journal whose flights of this plan's settings were flown with another plan
+    (``flown_with``: setting -> :meth:`Plan.flown_with`)."""
     for r in rows:
-        if r["setting"] not in plan.settings:
+        if r["setting"] not in flown_with:
             continue
-        want = plan.flown_with(r["setting"], mode)
+        want = flown_with[r["setting"]]
         got = r.get("flown_with")
         if got != want:
             diff = (
@@ -291,13 +292,14 @@ def run(
     journal = out / "rows.jsonl"
     mode = "in-process" if fly is fly_in_process else "graph"
     rows = read_rows(journal)
-    _check_plan(rows, plan, mode, journal)
+    flown_with = {s: plan.flown_with(s, mode) for s in plan.settings}  # the schedule read once
+    _check_plan(rows, flown_with, journal)
     done = {(r["setting"], r["wind_speed"], r["seed"]) for r in rows}
     t0 = time.perf_counter()
     todo = [f for f in plan.flights() if f not in done]
     for k, (s, w, seed) in enumerate(todo, 1):
         r = fly(plan, s, w, seed, out / f"{s}_w{w:g}_s{seed}")
-        r["flown_with"] = plan.flown_with(s, mode)
+        r["flown_with"] = flown_with[s]
         rows.append(r)
         with journal.open("a") as fh:
             fh.write(json.dumps(r, allow_nan=True) + "\n")
@@ -308,7 +310,8 @@ def run(
             f"{r['wall_s']:.0f} s"
         )
     wall = time.perf_counter() - t0
-    rows = [r for r in rows if (r["setting"], r["wind_speed"], r["seed"]) in set(plan.flights())]
+    wanted = set(plan.flights())
+    rows = [r for r in rows if (r["setting"], r["wind_speed"], r["seed"]) in wanted]
     (out / "compare.md").write_text(table(rows, plan.settings, plan.winds))
     pool = pooled(rows)
     (out / "compare.json").write_text(
