@@ -66,6 +66,10 @@ class _Problem:
         w[m.W_SPEED], w[m.W_ZREF], w[m.W_SHEAR] = speed, wp.reference_height, wp.shear_exponent
         w[m.W_DIR], w[m.W_VEER], w[m.W_ZMIN] = wp.direction, wp.veer, wp.min_height
         self.w = w
+        # buffers of static_accel, the solvers' residual (one compiled call, no allocation)
+        self._x = self.state(0.0, 0.0, 0.0)
+        self._xdot = np.empty(m.N_STATE)
+        self._aux = np.empty(m.N_AUX)
 
     def state(self, theta, phi, delta, theta_dot=0.0, phi_dot=0.0):
         x = np.zeros(m.N_STATE)
@@ -79,6 +83,16 @@ class _Problem:
             self.state(theta, phi, delta, theta_dot, phi_dot), delta, 0.0, self.w, self.packed
         )
         return xdot[m.THD], xdot[m.PHD], aux
+
+    def static_accel(self, theta, phi, delta) -> tuple[float, float]:
+        """``(theta_ddot, phi_ddot)`` of the wing at rest at ``(theta, phi)`` with steering
+        ``delta``: :meth:`accel` without its allocations (the same inputs to the same compiled
+        model, so the same numbers), for the root finders' residuals."""
+        x = self._x
+        x[m.TH], x[m.PH], x[m.DM] = theta, phi, delta / self.k_delta
+        p, ta, tcl, tcd = self.packed
+        m.derivs(x, float(delta), 0.0, self.w, p, ta, tcl, tcd, self._xdot, self._aux)
+        return self._xdot[m.THD], self._xdot[m.PHD]
 
     def jacobian(self, theta, phi, delta) -> np.ndarray:
         """Jacobian of (theta, phi, theta_dot, phi_dot) -> their derivatives, central
@@ -144,7 +158,7 @@ def border_equilibrium(
     theta0, dphi0 = guess if guess is not None else (0.9, 0.5 * math.pi)
 
     def resid(z):
-        thdd, phdd, _ = pb.accel(z[0], phi_w + s * z[1], delta)
+        thdd, phdd = pb.static_accel(z[0], phi_w + s * z[1], delta)
         return [thdd, phdd * math.cos(z[0])]
 
     from scipy.optimize import root  # here: scipy.optimize costs every node 0.4 s to import
@@ -176,7 +190,7 @@ def steering_for_elevation(
     phi_w = params.wind.direction
 
     def resid(z):
-        thdd, phdd, _ = pb.accel(theta, phi_w + s * z[1], s * z[0])
+        thdd, phdd = pb.static_accel(theta, phi_w + s * z[1], s * z[0])
         return [thdd, phdd * math.cos(theta)]
 
     # Reeling in moves the equilibrium upwind of the border: try guesses from downwind of it
