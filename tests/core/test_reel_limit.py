@@ -13,7 +13,7 @@ from kite_gu.core import laws
 from kite_gu.core import reel_limit as rl
 from kite_gu.core.control import NominalMasses
 from kite_gu.core.ground_view import design_plant
-from kite_gu.core.params import SystemParams
+from kite_gu.core.params import SystemParams, replace_path
 
 PARAMS = SystemParams()
 
@@ -107,3 +107,16 @@ def test_measured_load_laws_follow_the_model_near_the_border(wind, r):
     ff = laws.load_feedforward(eq.line_force, eq.theta, m.gravity(r), m.span, m.g)
     assert c_hat / c_model == pytest.approx(1.0, abs=0.15), (c_hat, c_model)
     assert ff / eq.delta == pytest.approx(1.0, abs=0.10), (ff, eq.delta)
+
+
+def test_a_length_written_as_an_integer_is_the_same_table():
+    as_int = replace_path(PARAMS, "control.supervisor.max_length", 80)
+    as_float = replace_path(PARAMS, "control.supervisor.max_length", 80.0)
+    assert as_int.control.supervisor.max_length == 80 and isinstance(
+        as_int.control.supervisor.max_length, int
+    )
+    keys = [
+        json.dumps(rl._inputs(p, 1, rl.table_lengths(p)), sort_keys=True)
+        for p in (as_int, as_float)
+    ]
+    assert keys[0] == keys[1]

@@ -182,8 +182,9 @@ def _inputs(params: SystemParams, theta: float, lengths: tuple[float, ...]) -> d
     assert not set(ground) & set(HIDDEN_SECTIONS)
     return {
         "version": TABLE_VERSION,
-        "theta": theta,
-        "lengths": list(lengths),
+        # floats: ``max_length: 80`` and ``80.0`` are one table (the solver computes in floats)
+        "theta": float(theta),
+        "lengths": [float(r) for r in lengths],
         "winds": list(WIND_GRID),
         "fractions": list(FRACTIONS),
         "ground": ground,
