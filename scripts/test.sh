@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # The whole test suite: set-up (idempotent), then ruff lint, ruff format check and pytest.
-#   scripts/test.sh            the whole suite (what CI runs, .ci/run)
-#   scripts/test.sh --quick    lint and everything but the graph flights and fault matrix
-#                              (tests/graph/, marker `graph`) on three pytest-xdist workers
-#                              (each with its own ROS domains, tests/rosutil.py): the edit loop,
-#                              under 3 minutes on 2 cores
+#   scripts/test.sh            the whole suite (what CI runs, .ci/run): everything but the graph
+#                              flights and fault matrix (tests/graph/, marker `graph`) on three
+#                              pytest-xdist workers (each with its own ROS domains,
+#                              tests/rosutil.py), then the graph flights one after another (each
+#                              keeps both cores busy: in parallel they only take turns)
+#   scripts/test.sh --quick    lint and the first of the two: the edit loop, about 3 minutes
+#                              on 2 cores
 # Other arguments go to pytest, e.g. `scripts/test.sh -m "not slow" -k core`.
 set -euo pipefail
 
@@ -19,10 +21,10 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((RANDOM % 100 + 1))}"
 echo "[test] ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE" >&2
 
 cd "$REPO"
-quick=()
+quick=0
 if [[ "${1:-}" == "--quick" ]]; then
   shift
-  quick=(-m "not graph" -n 3 --dist loadfile)
+  quick=1
 fi
 failed=()
 
@@ -32,14 +34,47 @@ ruff check . || failed+=("ruff check")
 echo "[test] ruff format --check ." >&2
 ruff format --check . || failed+=("ruff format --check (fix with: ruff format .)")
 
-echo "[test] python -m pytest ${quick[*]} $*" >&2
-rc=0
-python -m pytest "${quick[@]}" "$@" || rc=$?
-if [[ $rc -eq 5 ]]; then
+# pytest_stage NAME ARGS...: one pytest run; its exit code 5 (nothing collected) is noted in
+# `empty` (the user's own -k or -m may leave one stage empty: only both empty is a failure)
+empty=()
+pytest_stage() {
+  local name="$1"
+  shift
+  echo "[test] ($name) python -m pytest $*" >&2
+  local rc=0
+  python -m pytest "$@" || rc=$?
+  if [[ $rc -eq 5 ]]; then
+    empty+=("$name")
+  elif [[ $rc -ne 0 ]]; then
+    failed+=("pytest, $name (exit code $rc)")
+  fi
+}
+
+# A marker expression of the user's own (-m EXPR) is combined with each stage's, not replaced
+# by it (pytest keeps only the last -m).
+user_m=""
+args=()
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    -m)
+      user_m="${2:?-m needs a marker expression}"
+      shift 2
+      ;;
+    -m=*) user_m="${1#-m=}"; shift ;;
+    *) args+=("$1"); shift ;;
+  esac
+done
+with_user_m() { if [[ -n "$user_m" ]]; then echo "($user_m) and ($1)"; else echo "$1"; fi; }
+
+stages=1
+pytest_stage "not graph" -m "$(with_user_m "not graph")" -n 3 --dist loadfile ${args[@]+"${args[@]}"}
+if [[ $quick -eq 0 ]]; then
+  stages=2
+  pytest_stage "graph" -m "$(with_user_m graph)" ${args[@]+"${args[@]}"}
+fi
+if [[ ${#empty[@]} -eq $stages ]]; then
   echo "[test] error: pytest collected no tests (exit code 5); that counts as a failure." >&2
   failed+=("pytest (no tests collected)")
-elif [[ $rc -ne 0 ]]; then
-  failed+=("pytest (exit code $rc)")
 fi
 
 if [[ ${#failed[@]} -gt 0 ]]; then
