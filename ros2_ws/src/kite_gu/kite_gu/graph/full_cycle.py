@@ -275,6 +275,28 @@ def start_nodes(
     return started
 
 
+def sim_node_args(out: Path, opts: Options, started: list[str]) -> list[str]:
+    """sim_node's arguments after the other nodes ``started``. It waits for the command
+    publishers and for the subscribers of its streams (estimator, reeling, recorder) before
+    the first step, so nothing is lost at the start (without the recorder: nothing to wait for
+    beyond its inputs' subscribers), and for every ``/clock`` subscription: the monitor's
+    (made before sim_node starts, so a process fault at t is carried out at t even in a run
+    of a few wall seconds) and the started nodes' (:func:`topology.clock_subscribers`: the
+    recorder's too, which it makes only once sim_node is up; counting two of three let a
+    short run start before the monitor had discovered it: in a suite run the kill planned
+    at t = 10 s came at 13 s, docs/interfaces.md)."""
+    want = 3 if opts.record else 0
+    clocks = 1 + topology.clock_subscribers(started, compose=opts.compose)
+    return [
+        "-p",
+        f"config:={out / 'params.yaml'}",
+        "-p",
+        f"sim.startup_subscribers:={want}",
+        "-p",
+        f"sim.startup_clock_subscribers:={clocks}",
+    ]
+
+
 def run(
     sc: scenario.Scenario,
     out: Path,
@@ -324,22 +346,7 @@ def run(
                 "names the port when 0 was asked), layout share/kite_gu/config/"
                 "foxglove_layout.json"
             )
-        # sim_node waits for the command publishers and for the subscribers of its streams
-        # (estimator, reeling, recorder) before the first step, so nothing is lost at the start
-        # (without the recorder: nothing to wait for beyond its inputs' subscribers), and for
-        # the /clock subscriptions of the monitor (made here, before sim_node starts, so a
-        # process fault at t is carried out at t even in a run of a few wall seconds) and of
-        # the nodes on sim time (the controller; with --compose the container's three)
-        want = 3 if opts.record else 0
-        clocks = 1 + (len(topology.CONTAINED) if opts.compose else 1)
-        sim_args = [
-            "-p",
-            f"config:={out / 'params.yaml'}",
-            "-p",
-            f"sim.startup_subscribers:={want}",
-            "-p",
-            f"sim.startup_clock_subscribers:={clocks}",
-        ]
+        sim_args = sim_node_args(out, opts, nodes)
         faults = ProcessFaults(list(sc.process_faults), g) if sc.process_faults else None
         tick = (lambda: on_tick(g)) if on_tick else None
         with Monitor(

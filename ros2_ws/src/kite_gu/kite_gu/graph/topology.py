@@ -56,6 +56,12 @@ graph publishes)"""
 CONTAINED = ("estimator_node", "controller_node", "reeling_node")
 """the nodes ``--compose`` runs in one container process"""
 
+CLOCK_SUBSCRIBERS = ("controller_node", "recorder_node")
+"""the started nodes that subscribe ``/clock`` (besides the launcher's monitor): the
+controller on sim time (:data:`LOCKSTEP_ARGS`) and the recorder, whose log times are sim
+time (it subscribes once ``/clock`` has a publisher, so only after sim_node is up). With
+``--compose`` all of :data:`CONTAINED` run on sim time."""
+
 LOCKSTEP_ARGS: dict[str, tuple[str, ...]] = {
     "estimator_node": ("-p", "lockstep:=true"),
     "controller_node": ("-p", "use_sim_time:=true"),
@@ -118,6 +124,15 @@ def wanted(
             out.setdefault(t, [0, 0])[1] += 1
     keep = None if topics is None else set(topics)
     return {t: (p, s) for t, (p, s) in sorted(out.items()) if keep is None or t in keep}
+
+
+def clock_subscribers(nodes: Iterable[str], compose: bool = False) -> int:
+    """How many ``/clock`` subscriptions the started ``nodes`` make (:data:`CLOCK_SUBSCRIBERS`;
+    with ``compose`` each of :data:`CONTAINED` on sim time): what sim_node is told to wait for
+    (``sim.startup_clock_subscribers``, with the monitor's one more), so that none of them
+    misses the first steps."""
+    on_clock = set(CLOCK_SUBSCRIBERS) | (set(CONTAINED) if compose else set())
+    return sum(1 for n in nodes if n in on_clock)
 
 
 def links(
