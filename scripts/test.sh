@@ -60,7 +60,7 @@ while [[ $# -gt 0 ]]; do
       user_m="${2:?-m needs a marker expression}"
       shift 2
       ;;
-    -m=*) user_m="${1#-m=}"; shift ;;
+    -m?*) user_m="${1#-m}"; shift ;;
     *) args+=("$1"); shift ;;
   esac
 done
