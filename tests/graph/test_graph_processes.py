@@ -181,23 +181,26 @@ except gp.Interrupted as exc:
         os.kill(kid, 0)
 
 
+class Recording:
+    """A Graph for full_cycle.start_nodes that starts nothing and notes each node's prefix."""
+
+    node_args: list = []
+
+    def __init__(self):
+        self.prefixes = {}
+
+    def start_node(self, name, ros_args=(), *, prefix=(), **kw):
+        self.prefixes[name] = list(prefix)
+
+    def start(self, name, argv, **kw):
+        self.prefixes[name] = list(kw.get("prefix", ()))
+
+
 def test_real_time_runs_the_nodes_off_the_control_path_at_a_lower_priority(tmp_path):
     """full_cycle.start_nodes in real time: the recorder, viz_node and the Foxglove bridge
     under topology.BACKGROUND_PREFIX, the control nodes as they are; in lockstep no prefix.
     And the prefix does what it says: a process and the threads it makes run at niceness 10."""
     from kite_gu.graph import full_cycle, topology
-
-    class Recording:
-        node_args: list = []
-
-        def __init__(self):
-            self.prefixes = {}
-
-        def start_node(self, name, ros_args=(), *, prefix=(), **kw):
-            self.prefixes[name] = list(prefix)
-
-        def start(self, name, argv, **kw):
-            self.prefixes[name] = list(kw.get("prefix", ()))
 
     opts = full_cycle.Options(viz=True, foxglove_port=0)
     for realtime in (True, False):
@@ -219,3 +222,23 @@ def test_real_time_runs_the_nodes_off_the_control_path_at_a_lower_priority(tmp_p
         assert g.wait("n", timeout=20) == 0
         want = str(min(19, os.nice(0) + 10))  # relative to the launcher's own niceness
         assert g["n"].log.read_text().split() == [want, want]
+
+
+def test_sim_node_waits_for_every_clock_subscription(tmp_path):
+    """full_cycle's sim_node arguments: the monitor's /clock subscription and every started
+    node's (the recorder's too, made only once sim_node is up). Counting the recorder out let
+    a short run start before the monitor had discovered sim_node: a third of 3 s runs ended
+    with the monitor never seeing /clock, a process fault never carried out."""
+    from kite_gu.graph import full_cycle
+
+    def clocks(**kw):
+        opts = full_cycle.Options(**kw)
+        started = full_cycle.start_nodes(Recording(), tmp_path, opts, realtime=False)
+        args = full_cycle.sim_node_args(tmp_path, opts, started)
+        (value,) = [a.split(":=")[1] for a in args if a.startswith("sim.startup_clock_")]
+        return int(value)
+
+    assert clocks() == 3  # monitor, controller, recorder
+    assert clocks(record=False) == 2  # monitor, controller
+    assert clocks(compose=True) == 5  # monitor, the container's three, recorder
+    assert clocks(viz=True) == 3  # viz_node runs on the wall clock

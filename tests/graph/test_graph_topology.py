@@ -26,19 +26,16 @@ def _endpoints(obs: Observer, name: str) -> tuple[set[str], set[str]]:
     a node's name reaches the other participants a moment after its endpoints can)."""
     from rclpy._rclpy_pybind11 import NodeNameNonExistentError
 
-    n = obs.node
     try:
-        pubs = {t for t, _ in n.get_publisher_names_and_types_by_node(name, NS)} - INFRA
-        subs = {t for t, _ in n.get_subscriber_names_and_types_by_node(name, NS)} - INFRA
+        pubs = {t for t, _ in obs.node.get_publisher_names_and_types_by_node(name, NS)}
+        return pubs - INFRA, _topics(obs, name) - INFRA
     except NodeNameNonExistentError:
         return set(), set()
-    return pubs, subs
 
 
 def _topics(obs: Observer, name: str) -> set[str]:
     """All the topics the node subscribes, /clock included."""
-    n = obs.node
-    return {t for t, _ in n.get_subscriber_names_and_types_by_node(name, NS)}
+    return {t for t, _ in obs.node.get_subscriber_names_and_types_by_node(name, NS)}
 
 
 def _tables(name: str) -> tuple[set[str], set[str]]:
@@ -89,38 +86,6 @@ def test_the_tables_are_what_the_nodes_create(tmp_path, ros_env):
         assert {n: g[n].running() for n in nodes} == dict.fromkeys(nodes, True)
         codes = g.stop(last=["recorder_node"])
     assert set(codes.values()) <= {0, -15}, codes
-
-
-def test_sim_node_waits_for_every_clock_subscription(tmp_path):
-    """full_cycle's sim_node arguments: the monitor's /clock subscription and every started
-    node's (the recorder's too, made only once sim_node is up). Counting the recorder out let
-    a short run start before the monitor had discovered sim_node: a third of 3 s runs ended
-    with the monitor never seeing /clock, a process fault never carried out."""
-    from kite_gu.graph import full_cycle
-
-    def clocks(**kw):
-        opts = full_cycle.Options(**kw)
-        started = full_cycle.start_nodes(_Nowhere(), tmp_path, opts, realtime=False)
-        args = full_cycle.sim_node_args(tmp_path, opts, started)
-        (value,) = [a.split(":=")[1] for a in args if a.startswith("sim.startup_clock_")]
-        return int(value)
-
-    assert clocks() == 3  # monitor, controller, recorder
-    assert clocks(record=False) == 2  # monitor, controller
-    assert clocks(compose=True) == 5  # monitor, the container's three, recorder
-    assert clocks(viz=True) == 3  # viz_node runs on the wall clock
-
-
-class _Nowhere:
-    """A Graph that starts nothing (for full_cycle.start_nodes)."""
-
-    node_args: list = []
-
-    def start_node(self, *a, **kw):
-        pass
-
-    def start(self, *a, **kw):
-        pass
 
 
 def test_links_count_both_sides():
