@@ -38,7 +38,6 @@ from dataclasses import dataclass
 from kite_gu.core.faults import ProcessFault
 from kite_gu.graph.processes import Graph
 from kite_gu.ros import interface as itf
-from kite_gu.ros.fastmsg import clock_ns
 
 EXIT_DONE, EXIT_SIM_TIME, EXIT_SIM_ENDED, EXIT_STALLED, EXIT_NO_START = 0, 3, 4, 5, 6
 
@@ -131,28 +130,16 @@ class Monitor:
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-        from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
         from std_msgs.msg import String
+
+        from kite_gu.ros.polled import PolledClock
 
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node("monitor", context=self.context)
-        # /clock is read by polling (_poll_clock): its node is never added to the executor
-        self._clock_node = rclpy.create_node("monitor_clock", context=self.context)
-        self._clock_sub = self._clock_node.create_subscription(
-            Clock,
-            itf.qualified(itf.CLOCK, namespace),
-            lambda msg: None,
-            QoSProfile(
-                history=HistoryPolicy.KEEP_LAST,
-                depth=1,
-                reliability=ReliabilityPolicy.BEST_EFFORT,
-                durability=DurabilityPolicy.VOLATILE,
-            ),
-            raw=True,
-        )
+        # /clock is read by polling (_poll_clock), never dispatched by the executor
+        self._polled_clock = PolledClock(self.node, itf.qualified(itf.CLOCK, namespace))
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.faults = faults
@@ -185,12 +172,9 @@ class Monitor:
 
     def _poll_clock(self) -> None:
         """The newest ``/clock`` received, if one came since the last poll."""
-        sub = self._clock_sub
-        with sub.handle:
-            got = sub.handle.take_message(sub.msg_type, sub.raw)
-        if got is None:
+        if not self._polled_clock.poll():
             return
-        self.progress.sim_t = clock_ns(got[0]) * 1e-9
+        self.progress.sim_t = self._polled_clock.last_ns * 1e-9
         self.last_clock_wall = time.monotonic()
 
     def _on_diag(self, msg) -> None:
@@ -264,8 +248,8 @@ class Monitor:
     def close(self) -> None:
         self.executor.remove_node(self.node)
         self.executor.shutdown()
+        self._polled_clock.destroy()
         self.node.destroy_node()
-        self._clock_node.destroy_node()
         self.context.try_shutdown()
 
     def __enter__(self) -> Monitor:
