@@ -240,5 +240,13 @@ def test_sim_node_waits_for_every_clock_subscription(tmp_path):
 
     assert clocks() == 3  # monitor, controller, recorder
     assert clocks(record=False) == 2  # monitor, controller
-    assert clocks(compose=True) == 5  # monitor, the container's three, recorder
+    assert clocks(compose=True) == 3  # the container's controller polls /clock as its own
     assert clocks(viz=True) == 3  # viz_node runs on the wall clock
+
+
+def test_the_container_runs_its_nodes_with_their_own_lockstep_arguments():
+    """--compose passes one argument set to all its nodes: the one each gets on its own."""
+    from kite_gu.graph import topology
+
+    assert set(topology.CONTAINED) <= set(topology.LOCKSTEP_ARGS)
+    assert {topology.LOCKSTEP_ARGS[n] for n in topology.CONTAINED} == {topology.CONTAINER_ARGS}

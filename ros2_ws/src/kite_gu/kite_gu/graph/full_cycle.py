@@ -259,7 +259,7 @@ def start_nodes(
         g.start(
             "container",
             [*python_command("kite_gu.apps.container"), "--nodes", ",".join(topology.CONTAINED)]
-            + ["--ros-args", *g.node_args, "-p", config, "-p", "use_sim_time:=true", *sched],
+            + ["--ros-args", *g.node_args, "-p", config, *topology.CONTAINER_ARGS, *sched],
         )
     else:
         for n in CONTROL_NODES:
@@ -286,7 +286,7 @@ def sim_node_args(out: Path, opts: Options, started: list[str]) -> list[str]:
     short run start before the monitor had discovered it: in a suite run the kill planned
     at t = 10 s came at 13 s, docs/interfaces.md)."""
     want = 3 if opts.record else 0
-    clocks = 1 + topology.clock_subscribers(started, compose=opts.compose)
+    clocks = 1 + topology.clock_subscribers(started)
     return [
         "-p",
         f"config:={out / 'params.yaml'}",

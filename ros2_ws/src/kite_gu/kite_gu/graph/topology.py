@@ -58,21 +58,28 @@ CONTAINED = ("estimator_node", "controller_node", "reeling_node")
 
 CLOCK_SUBSCRIBERS = ("controller_node", "recorder_node")
 """the started nodes that subscribe ``/clock`` (besides the launcher's monitor): the
-controller on sim time (:data:`LOCKSTEP_ARGS`) and the recorder, whose log times are sim
-time (it subscribes once ``/clock`` has a publisher, so only after sim_node is up). With
-``--compose`` all of :data:`CONTAINED` run on sim time."""
+controller, which reads the newest ``/clock`` when it answers a lost input
+(:data:`LOCKSTEP_ARGS`, ``kite_gu.ros.polled``), and the recorder, whose log times are sim
+time (it subscribes once ``/clock`` has a publisher, so only after sim_node is up). The same
+with ``--compose``."""
 
 LOCKSTEP_ARGS: dict[str, tuple[str, ...]] = {
     "estimator_node": ("-p", "lockstep:=true"),
-    "controller_node": ("-p", "use_sim_time:=true"),
+    "controller_node": ("-p", "lockstep:=true"),
     "reeling_node": ("-p", "lockstep:=true"),
 }
-"""the arguments that run each control node in lockstep with sim_node: the controller on sim
-time (its watchdog stamps the neutral commands with the step the ground unit waits for, from
-``/clock``), the estimator and the reeling on the wall clock with ``lockstep:=true`` (their
-outputs carry their inputs' stamps; ``/clock``, 100 messages per sim second, would only stamp
-their diagnostics). The container (``--compose``) runs all three on sim time, which implies
-``lockstep``."""
+"""the arguments that run each control node in lockstep with sim_node: on the wall clock with
+``lockstep:=true``, their outputs carry their inputs' stamps (``/clock`` on sim time, 100
+messages per sim second, would wake each of them every step for their diagnostics' stamps).
+The controller's watchdog stamps its neutral commands with the step the ground unit waits
+for: the newest ``/clock``, which it reads when it needs it (``kite_gu.ros.polled``). The
+container (``--compose``) runs all three with ``lockstep:=true`` too (:data:`CONTAINER_ARGS`)."""
+
+
+CONTAINER_ARGS: tuple[str, ...] = ("-p", "lockstep:=true")
+"""the arguments of the container (``--compose``) that run its control nodes in lockstep: one
+set for all, as ``--ros-args`` apply to each node of the container (the same as each one's
+:data:`LOCKSTEP_ARGS`)"""
 
 
 BACKGROUND_PREFIX: tuple[str, ...] = ("nice", "-n", "10")
@@ -126,13 +133,12 @@ def wanted(
     return {t: (p, s) for t, (p, s) in sorted(out.items()) if keep is None or t in keep}
 
 
-def clock_subscribers(nodes: Iterable[str], compose: bool = False) -> int:
-    """How many ``/clock`` subscriptions the started ``nodes`` make (:data:`CLOCK_SUBSCRIBERS`;
-    with ``compose`` each of :data:`CONTAINED` on sim time): what sim_node is told to wait for
+def clock_subscribers(nodes: Iterable[str]) -> int:
+    """How many ``/clock`` subscriptions the started ``nodes`` make (:data:`CLOCK_SUBSCRIBERS`,
+    the same with the control nodes in one container): what sim_node is told to wait for
     (``sim.startup_clock_subscribers``, with the monitor's one more), so that none of them
     misses the first steps."""
-    on_clock = set(CLOCK_SUBSCRIBERS) | (set(CONTAINED) if compose else set())
-    return sum(1 for n in nodes if n in on_clock)
+    return sum(1 for n in nodes if n in CLOCK_SUBSCRIBERS)
 
 
 def links(

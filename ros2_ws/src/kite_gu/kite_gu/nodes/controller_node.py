@@ -31,7 +31,14 @@ Restart: the node parameters ``resume_phase`` (one of the phases, empty: start i
 process supervisor restarting a killed controller does (``scripts/full_cycle.sh --fault
 kill:controller_node@T``).
 
-Start-up in lockstep (``use_sim_time``): ``/estimator/estimate`` is subscribed once
+Lockstep (parameter ``lockstep``, default ``use_sim_time``): the launcher runs the node with
+``lockstep:=true`` on the wall clock (kite_gu.graph.topology.LOCKSTEP_ARGS); its commands carry
+their estimates' stamps, and the neutral answers of a lost input the newest ``/clock``, read
+when needed (kite_gu.ros.polled: not message by message, which with ``use_sim_time`` costs
+every step an executor wake and rclpy's time source). On sim time (the container) the node's
+clock gives the same stamp.
+
+Start-up in lockstep: ``/estimator/estimate`` is subscribed once
 ``/gu/steering_cmd`` is matched to the ground unit (a subscriber that publishes
 ``/gu/line_angles``), at most 10 s after start (``connect.when_connected``).
 """
@@ -53,6 +60,7 @@ from kite_gu.core.schedule import load_schedule
 from kite_gu.ros import codecs, connect, fastmsg
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
+from kite_gu.ros.polled import PolledClock
 from kite_gu.ros.vocab import ERROR, OK, WARN, Phase
 
 _INFS = (math.inf, -math.inf)
@@ -61,6 +69,10 @@ _INFS = (math.inf, -math.inf)
 class ControllerNode(KiteNode):
     def __init__(self) -> None:
         super().__init__("controller_node", itf.PARAM_SECTIONS["controller_node"])
+        self.declare_lockstep()
+        # lockstep on the wall clock: /clock polled for the neutral answer's stamp only
+        sim_time = bool(self.get_parameter("use_sim_time").value)
+        self._polled_clock = PolledClock(self) if self.lockstep and not sim_time else None
         path = self.declare_parameter(
             "schedule",
             "",
@@ -150,9 +162,12 @@ class ControllerNode(KiteNode):
         self.diag_level, self.diag_message = OK, "ok"
 
     def _send_neutral(self) -> None:
-        # stamped with the node's clock: in lockstep the sim time of the step the ground unit
-        # waits for (answered neutral), in real time now
-        ns = self.get_clock().now().nanoseconds
+        # in lockstep stamped with the sim time of the step the ground unit waits for (the
+        # newest /clock: polled, or the node's clock on sim time), in real time now
+        if self._polled_clock is not None:
+            ns = self._polled_clock.ns()
+        else:
+            ns = self.get_clock().now().nanoseconds
         self._send(ns // 1_000_000_000, ns % 1_000_000_000, 0.0)
         self.count("neutral_commands")
 
@@ -276,6 +291,12 @@ class ControllerNode(KiteNode):
         if not math.isfinite(delta_ref):
             delta_ref = 0.0
         self.pub_cmd.publish(self._cmd_wire.encode(sec, nsec, (float(delta_ref),)))
+
+    def destroy_node(self) -> None:
+        if self._polled_clock is not None:
+            self._polled_clock.destroy()
+            self._polled_clock = None
+        super().destroy_node()
 
     def diagnostic_values(self) -> dict:
         o = self.last
