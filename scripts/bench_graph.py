@@ -7,11 +7,12 @@ Checks REV (default: HEAD~1) out into a git worktree under DIR (its own colcon b
 tree's venv), then flies ``scripts/full_cycle.sh`` of both trees alternately, N rounds each
 (default 3; one power cycle of the default scenario unless options are given), and prints per
 run the real-time factor (sim seconds per wall second, sim_node's own figure from the bag's
-last diagnostics), the missed deadlines and the messages recorded, then the median of each side
-and their ratio. Alternating, so a change of the machine's load hits both alike. Only a
-benchmark: it prints ratios, it asserts nothing. With ``-- --realtime ...`` each run's control
-latency (p50 and p99 of samples out to command in) is printed too, with the medians. The
-worktree is removed at the end.
+last diagnostics; with ``--no-record`` the launcher's, from sim_node's start), the missed
+deadlines and the messages recorded, then the median of each side and their ratio.
+Alternating, so a change of the machine's load hits both alike. Only a benchmark: it prints
+ratios, it asserts nothing. With ``-- --realtime ...`` each run's control latency (p50 and p99
+of samples out to command in) is printed too, with the medians. The worktree is removed at
+the end.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import argparse
 import json
 import math
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -49,13 +51,17 @@ def fly(tree: Path, out: Path, options: list[str]) -> dict:
 
     counts = kbag.topic_counts(out / "bag") if (out / "bag").exists() else {}
     lat = m.get("control_latency", {})
+    rtf = float(m.get("sim_node", {}).get("real_time_factor", "nan"))
+    if not m:  # --no-record: no bag, no metrics; the launcher's summary line has the factor
+        found = re.findall(r"([0-9.]+)x real time, not recorded", proc.stdout + proc.stderr)
+        rtf = float(found[-1]) if found else math.nan
     return {
         "latency": {
             t.removesuffix("_cmd"): (v.get("p50_ms", math.nan), v.get("p99_ms", math.nan))
             for t, v in sorted(lat.items())
         },
         "exit": proc.returncode,
-        "rtf": float(m.get("sim_node", {}).get("real_time_factor", "nan")),
+        "rtf": rtf,
         "missed": m.get("missed_deadlines"),
         "messages": sum(counts.values()),
     }
