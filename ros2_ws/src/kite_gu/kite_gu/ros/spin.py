@@ -3,10 +3,13 @@
 
 - executor: ``rclpy.experimental.EventsExecutor`` (``KITE_EXECUTOR=single``: the
   SingleThreadedExecutor);
-- spinning: ``spin_once`` with a finite timeout in a loop, until the context is shut down
-  (SIGINT/SIGTERM) or a stop event is set: ``EventsExecutor.spin()`` (rclpy 7.1.6) waits
-  without a timeout, then never fires timers nor sees the signals, and a ``spin()`` in
-  another thread is not stopped by ``shutdown()``;
+- spinning: ``spin_until_future_complete`` of a future never completed, with a finite
+  timeout, in a loop until the context is shut down (SIGINT/SIGTERM) or a stop event is set
+  (seen at the next timeout): the executor takes every event of that time in one call, where
+  ``spin_once`` returned after each and the loop's own Python (``Context.ok()`` above all: 9 %
+  of the recorder's busy thread under py-spy) ran once per message. ``EventsExecutor.spin()``
+  (rclpy 7.1.6) waits without a timeout, then never fires timers nor sees the signals, and a
+  ``spin()`` in another thread is not stopped by ``shutdown()``;
 - shutdown, in the order that works: each node's ``close()`` if it has one (the recorder
   closes its bag), ``executor.shutdown()``, ``destroy_node()``, ``rclpy.try_shutdown()``.
 """
@@ -22,6 +25,7 @@ from collections.abc import Callable, Sequence
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.task import Future
 
 
 def make_executor():
@@ -38,12 +42,14 @@ SHUTDOWN_GRACE = 2.0
 
 
 def spin(executor, stop: threading.Event, timeout_sec: float = 1.0) -> None:
-    """``spin_once`` until the default context is shut down or ``stop`` is set; sets ``stop``
-    on the way out (so a main thread waiting on it wakes)."""
+    """Spin until the default context is shut down or ``stop`` is set (looked at every
+    ``timeout_sec`` of wall time); sets ``stop`` on the way out (so a main thread waiting on it
+    wakes)."""
     context = rclpy.get_default_context()
     try:
         while not stop.is_set() and context.ok():
-            executor.spin_once(timeout_sec=timeout_sec)
+            # a future of its own per call: the executor may keep a done-callback on it
+            executor.spin_until_future_complete(Future(), timeout_sec=timeout_sec)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
