@@ -74,6 +74,29 @@ def test_nodes_spin_until_sigterm_then_close_in_order():
     assert "closed spin_test\n" in out and "closed spin_test_b\n" in out, out
 
 
+def test_a_teardown_stuck_in_destroy_node_ends_the_process_after_its_timeout():
+    """After the closers the teardown is watched: a destroy_node that never returns (as seen
+    once in about thirty graph runs) ends the process with exit 1 and the stacks on stderr,
+    instead of hanging until the launcher kills it."""
+    body = """
+spin.TEARDOWN_TIMEOUT = 0.5
+
+class Stuck(N):
+    def destroy_node(self):
+        print("destroying", flush=True)
+        while True:
+            pass
+
+sys.exit(spin.run([Stuck]))
+"""
+    t0 = time.monotonic()
+    code, out = run_py(body, "spin_stuck", sigterm_after="ticking", timeout=20.0)
+    assert code == 1, out
+    assert "closed spin_test" in out and "destroying" in out, out  # the closer ran first
+    assert "Timeout (0:00:00.500000)!" in out and "destroy_node" in out, out
+    assert time.monotonic() - t0 < 15.0  # not the run_py timeout
+
+
 def test_work_runs_in_the_main_thread_while_the_nodes_spin():
     body = """
 def work(nodes, stop):

@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import sys
 import threading
@@ -76,9 +77,22 @@ def _shutdown_follows(context, stop: threading.Event, grace: float) -> bool:
     return True
 
 
-def close(executor, nodes: Sequence[Node]) -> int:
+TEARDOWN_TIMEOUT = 3.0
+"""[s] wall time the teardown after the nodes' ``close()`` (executor shutdown, destroy_node,
+rclpy shutdown) may take before the process dumps every thread's stack to stderr and exits
+with code 1"""
+
+
+def close(executor, nodes: Sequence[Node], teardown_timeout: float | None = None) -> int:
     """Shut down in order: ``close()`` of each node that has one, the executor, the nodes,
-    rclpy. 1 if a ``close()`` failed, else 0."""
+    rclpy. 1 if a ``close()`` failed, else 0.
+
+    The teardown after the closers is watched: about one graph run in thirty on 2026-12-23
+    left a node process busy inside ``Node.destroy_node`` after SIGTERM until the launcher
+    killed it 10 s later (docs/benchmarks.md). Everything the node owns is closed by then, so
+    past ``teardown_timeout`` (default :data:`TEARDOWN_TIMEOUT`) the process ends itself:
+    :func:`faulthandler.dump_traceback_later` (its own C thread, which needs no GIL) writes
+    the stacks to the node's log, for the cause, and exits 1."""
     code = 0
     for node in nodes:
         closer = getattr(node, "close", None)
@@ -89,10 +103,16 @@ def close(executor, nodes: Sequence[Node]) -> int:
         except Exception as exc:  # noqa: BLE001
             print(f"{node.get_name()}: error while closing: {exc!r}", file=sys.stderr)
             code = 1
-    executor.shutdown()
-    for node in nodes:
-        node.destroy_node()
-    rclpy.try_shutdown()
+    # faulthandler writes "Timeout (0:00:03)!" and every thread's stack, then _exit(1)
+    limit = TEARDOWN_TIMEOUT if teardown_timeout is None else teardown_timeout
+    faulthandler.dump_traceback_later(limit, exit=True, file=sys.stderr)
+    try:
+        executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    finally:
+        faulthandler.cancel_dump_traceback_later()
     return code
 
 
