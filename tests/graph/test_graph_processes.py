@@ -234,7 +234,7 @@ def test_sim_node_waits_for_every_clock_subscription(tmp_path):
     def clocks(**kw):
         opts = full_cycle.Options(**kw)
         started = full_cycle.start_nodes(Recording(), tmp_path, opts, realtime=False)
-        args = full_cycle.sim_node_args(tmp_path, opts, started)
+        args = full_cycle.sim_node_args(tmp_path, started)
         (value,) = [a.split(":=")[1] for a in args if a.startswith("sim.startup_clock_")]
         return int(value)
 

@@ -275,7 +275,7 @@ def start_nodes(
     return started
 
 
-def sim_node_args(out: Path, opts: Options, started: list[str]) -> list[str]:
+def sim_node_args(out: Path, started: list[str]) -> list[str]:
     """sim_node's arguments after the other nodes ``started``. It waits for the command
     publishers and for the subscribers of its streams (estimator, reeling, recorder) before
     the first step, so nothing is lost at the start (without the recorder: nothing to wait for
@@ -284,17 +284,8 @@ def sim_node_args(out: Path, opts: Options, started: list[str]) -> list[str]:
     of a few wall seconds) and the started nodes' (:func:`topology.clock_subscribers`: the
     recorder's too, which it makes only once sim_node is up; counting two of three let a
     short run start before the monitor had discovered it: in a suite run the kill planned
-    at t = 10 s came at 13 s, docs/interfaces.md)."""
-    want = 3 if opts.record else 0
-    clocks = 1 + topology.clock_subscribers(started)
-    return [
-        "-p",
-        f"config:={out / 'params.yaml'}",
-        "-p",
-        f"sim.startup_subscribers:={want}",
-        "-p",
-        f"sim.startup_clock_subscribers:={clocks}",
-    ]
+    at t = 10 s came at 13 s, docs/interfaces.md): :func:`topology.sim_startup_args`."""
+    return ["-p", f"config:={out / 'params.yaml'}", *topology.sim_startup_args(started, 1)]
 
 
 def run(
@@ -346,7 +337,7 @@ def run(
                 "names the port when 0 was asked), layout share/kite_gu/config/"
                 "foxglove_layout.json"
             )
-        sim_args = sim_node_args(out, opts, nodes)
+        sim_args = sim_node_args(out, nodes)
         faults = ProcessFaults(list(sc.process_faults), g) if sc.process_faults else None
         tick = (lambda: on_tick(g)) if on_tick else None
         with Monitor(

@@ -442,21 +442,14 @@ class Run:
             raise fail(self.out, "the nodes did not come up across the link")
         # the monitor before sim_node, which waits for every /clock subscription (the
         # monitor's, the probes', the recorder's and the controller's across the link), so
-        # none of them misses the first steps (as full_cycle.sim_node_args)
+        # none of them misses the first steps (topology.sim_startup_args, as full_cycle)
         mon = [*python_command("kite_gu.graph.monitor"), "--cycles", str(a.cycles)]
         mon += ["--startup-timeout", f"{CONNECT_TIMEOUT_S:g}"]
         if a.max_sim_time is not None:
             mon += ["--max-sim-time", repr(a.max_sim_time)]
         self.launch("gu", "monitor", mon)
-        clocks = 1 + len(PROBES) + topology.clock_subscribers(["recorder_node", *CONTROL_NODES])
-        self.node(
-            "gu",
-            "sim_node",
-            "-p",
-            "sim.startup_subscribers:=3",
-            "-p",
-            f"sim.startup_clock_subscribers:={clocks}",
-        )
+        started = ["recorder_node", *CONTROL_NODES]
+        self.node("gu", "sim_node", *topology.sim_startup_args(started, 1 + len(PROBES)))
         t0 = time.time()
 
         # --- the cut

@@ -63,23 +63,17 @@ controller, which reads the newest ``/clock`` when it answers a lost input
 time (it subscribes once ``/clock`` has a publisher, so only after sim_node is up). The same
 with ``--compose``."""
 
-LOCKSTEP_ARGS: dict[str, tuple[str, ...]] = {
-    "estimator_node": ("-p", "lockstep:=true"),
-    "controller_node": ("-p", "lockstep:=true"),
-    "reeling_node": ("-p", "lockstep:=true"),
-}
-"""the arguments that run each control node in lockstep with sim_node: on the wall clock with
-``lockstep:=true``, their outputs carry their inputs' stamps (``/clock`` on sim time, 100
-messages per sim second, would wake each of them every step for their diagnostics' stamps).
-The controller's watchdog stamps its neutral commands with the step the ground unit waits
-for: the newest ``/clock``, which it reads when it needs it (``kite_gu.ros.polled``). The
-container (``--compose``) runs all three with ``lockstep:=true`` too (:data:`CONTAINER_ARGS`)."""
-
-
 CONTAINER_ARGS: tuple[str, ...] = ("-p", "lockstep:=true")
-"""the arguments of the container (``--compose``) that run its control nodes in lockstep: one
-set for all, as ``--ros-args`` apply to each node of the container (the same as each one's
-:data:`LOCKSTEP_ARGS`)"""
+"""the arguments that run the control nodes in lockstep with sim_node, each in its own process
+(:data:`LOCKSTEP_ARGS`) or all in the container (``--compose``, whose ``--ros-args`` apply to
+each of its nodes): on the wall clock with ``lockstep:=true``, their outputs carry their
+inputs' stamps (``/clock`` on sim time, 100 messages per sim second, would wake each of them
+every step for their diagnostics' stamps). The controller's watchdog stamps its neutral
+commands with the step the ground unit waits for: the newest ``/clock``, which it reads when it
+needs it (``kite_gu.ros.polled``)."""
+
+LOCKSTEP_ARGS: dict[str, tuple[str, ...]] = dict.fromkeys(CONTAINED, CONTAINER_ARGS)
+"""node -> its lockstep arguments (:data:`CONTAINER_ARGS` for each control node)"""
 
 
 BACKGROUND_PREFIX: tuple[str, ...] = ("nice", "-n", "10")
@@ -139,6 +133,23 @@ def clock_subscribers(nodes: Iterable[str]) -> int:
     (``sim.startup_clock_subscribers``, with the monitor's one more), so that none of them
     misses the first steps."""
     return sum(1 for n in nodes if n in CLOCK_SUBSCRIBERS)
+
+
+def sim_startup_args(started: Iterable[str], watchers: int) -> list[str]:
+    """sim_node's start-up waits after the nodes ``started`` (and ``watchers`` more ``/clock``
+    subscriptions of the launcher's own: its monitor, probes): with a recorder among them, 3
+    subscribers of its streams (estimator, reeling, recorder) so nothing is lost at the start
+    (without: nothing beyond its inputs' subscribers), and every ``/clock`` subscription
+    (:func:`clock_subscribers` plus ``watchers``), so none of them misses the first steps."""
+    started = list(started)
+    want = 3 if "recorder_node" in started else 0
+    clocks = watchers + clock_subscribers(started)
+    return [
+        "-p",
+        f"sim.startup_subscribers:={want}",
+        "-p",
+        f"sim.startup_clock_subscribers:={clocks}",
+    ]
 
 
 def links(

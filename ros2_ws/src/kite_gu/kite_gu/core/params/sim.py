@@ -77,7 +77,7 @@ class SimParams:
         0,
         "-",
         "sim_node also waits (up to startup_timeout) until /clock has this many matched "
-        "subscribers (the launcher's monitor, the recorder, the nodes on sim time), so whatever "
+        "subscribers (the launcher's monitor, the recorder, the controller), so whatever "
         "acts on sim time (a process fault at t) sees the run from its first step",
         0,
         source="chosen: a short lockstep run can end before a participant created just before "
