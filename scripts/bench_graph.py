@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The node graph's speed, this tree against another revision, side by side in one run.
 
-    python scripts/bench_graph.py [--base REV] [--rounds N] [--out DIR] [-- FULL_CYCLE_OPTIONS]
+    python scripts/bench_graph.py [--base REV] [--rounds N] [--out DIR] [--this-extra "OPTIONS"]
+        [-- FULL_CYCLE_OPTIONS]
 
 Checks REV (default: HEAD~1) out into a git worktree under DIR (its own colcon build, this
 tree's venv), then flies ``scripts/full_cycle.sh`` of both trees alternately, N rounds each
@@ -11,8 +12,9 @@ last diagnostics; with ``--no-record`` the launcher's, from sim_node's start), t
 deadlines and the messages recorded, then the median of each side and their ratio.
 Alternating, so a change of the machine's load hits both alike. Only a benchmark: it prints
 ratios, it asserts nothing. With ``-- --realtime ...`` each run's control latency (p50 and p99
-of samples out to command in) is printed too, with the medians. The worktree is removed at
-the end.
+of samples out to command in) is printed too, with the medians. ``--this-extra`` adds options
+to this tree's runs only: with ``--base HEAD`` the effect of one option alone, e.g.
+``--this-extra "--rt-priority 20"``. The worktree is removed at the end.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import json
 import math
 import os
 import re
+import shlex
 import statistics
 import subprocess
 import sys
@@ -84,8 +87,15 @@ def main() -> int:
     ap.add_argument("--base", default="HEAD~1", help="the revision to compare with")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--out", type=Path, help="where the runs go (default: a temporary dir)")
+    ap.add_argument(
+        "--this-extra",
+        default="",
+        metavar="OPTIONS",
+        help="options added to this tree's runs only (one string, split as by a shell)",
+    )
     args = ap.parse_args(argv)
     options = extra or ["--cycles", "1"]
+    this_extra = shlex.split(args.this_extra)
     out = args.out or Path(tempfile.mkdtemp(prefix="bench_graph_"))
     out.mkdir(parents=True, exist_ok=True)
     rev = sh("git", "rev-parse", "--short", args.base, cwd=REPO)
@@ -97,7 +107,8 @@ def main() -> int:
         rows: dict[str, list[dict]] = {"base": [], "this": []}
         for k in range(args.rounds):
             for side, tree in (("base", base), ("this", REPO)):
-                r = fly(tree, out / f"{side}_{k}", options)
+                own = this_extra if side == "this" else []
+                r = fly(tree, out / f"{side}_{k}", [*options, *own])
                 rows[side].append(r)
                 print(
                     f"round {k + 1} {side:4} ({rev if side == 'base' else 'this tree'}): "
@@ -108,7 +119,8 @@ def main() -> int:
         med = {s: statistics.median(r["rtf"] for r in rows[s]) for s in rows}
         print(
             f"median: base {med['base']:.2f}x, this tree {med['this']:.2f}x, "
-            f"ratio {med['this'] / med['base']:.2f} (options: {' '.join(options)})"
+            f"ratio {med['this'] / med['base']:.2f} (options: {' '.join(options)}"
+            + (f"; this tree also {' '.join(this_extra)})" if this_extra else ")")
         )
         for topic in rows["this"][0]["latency"]:  # real time: the control latency's medians
             p = {

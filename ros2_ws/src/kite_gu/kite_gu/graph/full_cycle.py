@@ -1,7 +1,8 @@
 """Fly full power cycles through the ROS 2 node graph and record everything to a bag.
 
     python -m kite_gu.graph.full_cycle [SCENARIO OPTIONS] [--realtime] [--compression none|zstd]
-        [--compose] [--no-record] [--max-sim-time S] [--out DIR]   (what scripts/full_cycle.sh runs)
+        [--compose] [--no-record] [--rt-priority N] [--max-sim-time S] [--out DIR]
+                                                           (what scripts/full_cycle.sh runs)
 
 The steps, in order: options (:func:`parser`, :func:`resolve`), the run's directory with
 ``params.yaml``; the recorder, then the estimator, controller and reeling nodes (or one
@@ -139,6 +140,16 @@ def parser() -> argparse.ArgumentParser:
         "(default /); the recorder keeps to NS and the global topics",
     )
     g.add_argument(
+        "--rt-priority",
+        type=int,
+        metavar="N",
+        help="run the control path (sim_node, estimator, controller, reeling, or their "
+        "container) under the real-time policy SCHED_FIFO at priority N (1-"
+        f"{topology.RT_PRIORITY_MAX}, with chrt), in lockstep the recorder at N+1: lower "
+        "control latency in real time, a faster lockstep run; needs CAP_SYS_NICE or an "
+        "RLIMIT_RTPRIO of N+1 (ulimit -r); default: normal scheduling",
+    )
+    g.add_argument(
         "--max-sim-time",
         type=_positive_seconds,
         metavar="S",
@@ -170,6 +181,8 @@ def resolve(args: argparse.Namespace) -> tuple[scenario.Scenario, Path]:
         raise ConfigError(f"--namespace: {exc}") from None
     if not 0 <= args.foxglove_port <= 65535:
         raise ConfigError(f"--foxglove-port: expected a TCP port 0-65535, got {args.foxglove_port}")
+    if args.rt_priority is not None and (why := topology.check_realtime(args.rt_priority)):
+        raise ConfigError(f"--rt-priority: {why}")
     if args.compose and sc.process_faults:
         raise ConfigError(
             f"--compose: process faults ({sc.process_faults[0].text()}) need the nodes as "
@@ -215,6 +228,14 @@ class Options:
     """also run foxglove_bridge on this port (and viz_node)"""
     namespace: str = "/"
     """the ground unit's ROS namespace (checked: :func:`kite_gu.ros.interface.check_namespace`)"""
+    rt_priority: int | None = None
+    """SCHED_FIFO priority of the control path (checked: :func:`topology.check_realtime`;
+    :func:`topology.realtime_prefix`); ``None``: normal scheduling"""
+
+    def control_prefix(self) -> list[str]:
+        """The command prefix of sim_node and the control nodes (or their container)."""
+        rt = self.rt_priority
+        return [] if rt is None else list(topology.realtime_prefix(rt))
 
 
 @dataclass
@@ -248,23 +269,29 @@ def start_nodes(
 ) -> list[str]:
     """The recorder and the control nodes (or their container); the names started. In real
     time the nodes off the control path run under :data:`topology.BACKGROUND_PREFIX`; with
-    ``schedule`` the controller reads ``out/schedule.yaml``."""
+    ``opts.rt_priority`` the control nodes run under :func:`topology.realtime_prefix`, and in
+    lockstep the recorder one priority above them; with ``schedule`` the controller reads
+    ``out/schedule.yaml``."""
     config = f"config:={out / 'params.yaml'}"
     sched = ["-p", f"schedule:={out / SCHEDULE_FILE}"] if schedule else []
     bg = list(topology.BACKGROUND_PREFIX) if realtime else []
+    rt = opts.control_prefix()
     if opts.record:
         rec = ["-p", f"output:={out / 'bag'}", "-p", f"compression:={opts.compression}"]
-        g.start_node("recorder_node", ["-p", config, *rec], prefix=bg)
+        above = opts.rt_priority is not None and not realtime
+        prefix = list(topology.realtime_prefix(opts.rt_priority + 1)) if above else bg
+        g.start_node("recorder_node", ["-p", config, *rec], prefix=prefix)
     if opts.compose:
         g.start(
             "container",
             [*python_command("kite_gu.apps.container"), "--nodes", ",".join(topology.CONTAINED)]
             + ["--ros-args", *g.node_args, "-p", config, *topology.CONTAINER_ARGS, *sched],
+            prefix=rt,
         )
     else:
         for n in CONTROL_NODES:
             own = sched if n == "controller_node" else []
-            g.start_node(n, ["-p", config, *topology.LOCKSTEP_ARGS[n], *own])
+            g.start_node(n, ["-p", config, *topology.LOCKSTEP_ARGS[n], *own], prefix=rt)
     started = ["recorder_node", *CONTROL_NODES] if opts.record else list(CONTROL_NODES)
     if opts.viz or opts.foxglove_port is not None:
         g.start_node("viz_node", prefix=bg)
@@ -348,7 +375,7 @@ def run(
             say=own,
             namespace=opts.namespace,
         ) as mon:
-            g.start_node("sim_node", sim_args)
+            g.start_node("sim_node", sim_args, prefix=opts.control_prefix())
             t0 = time.monotonic()
             code = mon.run(max_sim_time=opts.max_sim_time or 1e9)
             sim_t = mon.progress.sim_t
@@ -394,6 +421,7 @@ def main(argv: list[str] | None = None) -> int:
         viz=args.viz,
         foxglove_port=args.foxglove_port if args.foxglove else None,
         namespace=args.namespace,
+        rt_priority=args.rt_priority,
     )
     try:
         with interrupt_on_signals():

@@ -8,6 +8,8 @@ these tables against the endpoints the running nodes actually create.
 
 from __future__ import annotations
 
+import shutil
+import subprocess
 from collections.abc import Iterable, Mapping
 
 from kite_gu.ros import interface as itf
@@ -84,6 +86,48 @@ the process at that niceness from its start; a steering p99 about 0.3 ms lower,
 docs/benchmarks.md). Raising one's own niceness needs no privilege. In lockstep the recorder
 keeps the default priority, as the sim's pace does not wait for it and its queue must not
 grow."""
+
+
+RT_PRIORITY_MAX = 98
+"""the highest ``--rt-priority`` (the recorder of a lockstep run takes one more, and
+SCHED_FIFO ends at 99)"""
+
+
+def realtime_prefix(priority: int) -> tuple[str, ...]:
+    """The command prefix that runs a process, every thread it starts included, under the
+    real-time policy SCHED_FIFO at ``priority`` (util-linux ``chrt``): the control path
+    (sim_node, the estimator, controller and reeling or their container) with
+    ``--rt-priority N``, and a lockstep run's recorder at N + 1.
+
+    A SCHED_FIFO thread runs as soon as it is ready and until it blocks, ahead of every
+    normal process, so a wake-up along the control path no longer waits for a time slice of
+    another process on a machine of few cores. In lockstep the recorder must sit above the
+    control path, not below: below it, it was starved and lost 40 k of 210 k messages in a
+    recorded cycle (docs/benchmarks.md). The kernel's real-time throttling
+    (``/proc/sys/kernel/sched_rt_runtime_us``, by default 95 % of each second) leaves the
+    rest of the machine its share. Needs CAP_SYS_NICE or an ``RLIMIT_RTPRIO`` (``ulimit -r``)
+    of at least the priority: :func:`check_realtime`."""
+    return ("chrt", "--fifo", str(priority))
+
+
+def check_realtime(priority: int) -> str | None:
+    """Why ``priority`` cannot be used here (a sentence), or ``None`` when it can: in range,
+    ``chrt`` found, and a process allowed to take SCHED_FIFO at it (tried with ``true``)."""
+    if not 1 <= priority <= RT_PRIORITY_MAX:
+        return f"expected a SCHED_FIFO priority 1-{RT_PRIORITY_MAX}, got {priority}"
+    if shutil.which("chrt") is None:
+        return "chrt (util-linux) is not on PATH"
+    tried = subprocess.run(
+        [*realtime_prefix(priority + 1), "true"], capture_output=True, text=True, check=False
+    )
+    if tried.returncode != 0:
+        why = tried.stderr.strip().splitlines()[-1] if tried.stderr.strip() else "refused"
+        return (
+            f"SCHED_FIFO at priority {priority + 1} is not allowed here ({why}); it needs "
+            "CAP_SYS_NICE (e.g. root) or an RLIMIT_RTPRIO of at least that (ulimit -r, "
+            "/etc/security/limits.conf rtprio)"
+        )
+    return None
 
 
 LOCKSTEP_INPUTS: dict[str, tuple[str, ...]] = {
