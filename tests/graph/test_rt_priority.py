@@ -79,6 +79,9 @@ def test_a_priority_that_cannot_be_had_is_refused_with_the_reason(tmp_path, monk
     args = ap.parse_args(["--rt-priority", str(PRIORITY), "--out", str(tmp_path / "o")])
     with pytest.raises(full_cycle.ConfigError, match="--rt-priority: SCHED_FIFO at priority 21"):
         full_cycle.resolve(args)
+    # a Python caller's Options are checked too, before any process starts
+    with pytest.raises(full_cycle.ConfigError, match="rt_priority: SCHED_FIFO at priority 21"):
+        full_cycle.run(None, tmp_path, full_cycle.Options(rt_priority=PRIORITY))
 
 
 @needs_rt

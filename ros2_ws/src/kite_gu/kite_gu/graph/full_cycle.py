@@ -237,6 +237,15 @@ class Options:
         rt = self.rt_priority
         return [] if rt is None else list(topology.realtime_prefix(rt))
 
+    def recorder_prefix(self, realtime: bool) -> list[str]:
+        """The recorder's: in real time :data:`topology.BACKGROUND_PREFIX`; in lockstep under
+        ``rt_priority`` one priority above the control path (at or below it, it lost
+        messages: docs/benchmarks.md), else none."""
+        if realtime:
+            return list(topology.BACKGROUND_PREFIX)
+        rt = self.rt_priority
+        return [] if rt is None else list(topology.realtime_prefix(rt + 1))
+
 
 @dataclass
 class Result:
@@ -278,9 +287,7 @@ def start_nodes(
     rt = opts.control_prefix()
     if opts.record:
         rec = ["-p", f"output:={out / 'bag'}", "-p", f"compression:={opts.compression}"]
-        above = opts.rt_priority is not None and not realtime
-        prefix = list(topology.realtime_prefix(opts.rt_priority + 1)) if above else bg
-        g.start_node("recorder_node", ["-p", config, *rec], prefix=prefix)
+        g.start_node("recorder_node", ["-p", config, *rec], prefix=opts.recorder_prefix(realtime))
     if opts.compose:
         g.start(
             "container",
@@ -328,10 +335,13 @@ def run(
 
     ``on_progress`` gets the monitor's progress at each phase change, ``on_tick`` the
     :class:`Graph` about every 0.1 s (e.g. to sample the processes' memory); ``say`` takes
-    the launcher's and the monitor's lines (default: stderr).
+    the launcher's and the monitor's lines (default: stderr). Raises ``ConfigError`` when
+    ``opts.rt_priority`` cannot be had here (:func:`topology.check_realtime`).
     """
     own = say  # the caller's for every line; else only the launcher's lines get a prefix
     say = say or _say
+    if opts.rt_priority is not None and (why := topology.check_realtime(opts.rt_priority)):
+        raise ConfigError(f"rt_priority: {why}")  # before any process starts
     p = sc.params
     cycles = p.control.supervisor.cycles
     env = isolated_env(env=env)
