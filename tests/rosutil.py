@@ -8,7 +8,9 @@
   ``ros_env`` fixtures of ``tests/conftest.py`` use it);
 - :class:`NodeProcess`: a node executable as a child process on the launcher's
   :class:`~kite_gu.graph.processes.Graph` (log file, stopped by its PID only);
-- :func:`spin_until`: spin a test node until a condition holds.
+- :func:`spin_until`: spin a test node until a condition holds;
+- :class:`Recording`: a stand-in Graph for ``full_cycle.start_nodes`` that starts nothing and
+  notes each process's command prefix.
 
 Waiting on discovery: a test that needs a node's first messages waits until its own node
 sees the node's publishers (:func:`wait_discovered`) and the node under test waits for its
@@ -250,3 +252,18 @@ async def foxglove_subscribe(port: int, topic: str, timeout: float = 30.0):
                     sub_id, _log_time = struct.unpack_from("<IQ", frame, 1)
                     assert sub_id == 7
                     return info, channels, ch, bytes(frame[13:])
+
+
+class Recording:
+    """A Graph for full_cycle.start_nodes that starts nothing and notes each node's prefix."""
+
+    node_args: list = []
+
+    def __init__(self):
+        self.prefixes: dict[str, list[str]] = {}
+
+    def start_node(self, name, ros_args=(), *, prefix=(), **kw):
+        self.prefixes[name] = list(prefix)
+
+    def start(self, name, argv, **kw):
+        self.prefixes[name] = list(kw.get("prefix", ()))

@@ -11,6 +11,7 @@ import sys
 import time
 
 import pytest
+from rosutil import Recording
 
 from kite_gu.graph import processes as gp
 
@@ -179,21 +180,6 @@ except gp.Interrupted as exc:
     assert "kid TERM" in (tmp_path / "kid.log").read_text()
     with pytest.raises(ProcessLookupError):
         os.kill(kid, 0)
-
-
-class Recording:
-    """A Graph for full_cycle.start_nodes that starts nothing and notes each node's prefix."""
-
-    node_args: list = []
-
-    def __init__(self):
-        self.prefixes = {}
-
-    def start_node(self, name, ros_args=(), *, prefix=(), **kw):
-        self.prefixes[name] = list(prefix)
-
-    def start(self, name, argv, **kw):
-        self.prefixes[name] = list(kw.get("prefix", ()))
 
 
 def test_real_time_runs_the_nodes_off_the_control_path_at_a_lower_priority(tmp_path):

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from rosutil import isolation
+from rosutil import Recording, isolation
 
 from kite_gu.graph import full_cycle, topology
 from kite_gu.graph import processes as gp
@@ -19,21 +19,6 @@ ALLOWED = topology.check_realtime(PRIORITY)
 needs_rt = pytest.mark.skipif(ALLOWED is not None, reason=f"no SCHED_FIFO here: {ALLOWED}")
 
 CONTROL = {"estimator_node", "controller_node", "reeling_node", "container", "sim_node"}
-
-
-class Recording:
-    """A stand-in Graph that keeps the prefix of each start."""
-
-    node_args: list[str] = []
-
-    def __init__(self):
-        self.prefixes: dict[str, list[str]] = {}
-
-    def start_node(self, name, ros_args=(), **kw):
-        self.prefixes[name] = list(kw.get("prefix", ()))
-
-    def start(self, name, argv, **kw):
-        self.prefixes[name] = list(kw.get("prefix", ()))
 
 
 @pytest.mark.parametrize("compose", [False, True])
