@@ -267,3 +267,60 @@ class Recording:
 
     def start(self, name, argv, **kw):
         self.prefixes[name] = list(kw.get("prefix", ()))
+
+
+SHORT_RUN = ["--cycles", "1", "--turbulence", "0.1", "--seed", "3", "--max-sim-time", "6"]
+"""the short lockstep run the option tests fly (6 s of sim time in turbulence, one seed)"""
+
+
+def fly_short(out: Path, **options) -> tuple[Path, dict[str, tuple[int, int]]]:
+    """Fly :data:`SHORT_RUN` into ``out`` through ``full_cycle.run`` with
+    ``full_cycle.Options(**options)``, in a fresh domain; return its bag and the scheduling
+    ``{process name: (policy, priority)}`` each process had while it flew (sampled by the
+    monitor's tick)."""
+    from kite_gu.graph import full_cycle
+
+    ap = full_cycle.parser()
+    sc, out = full_cycle.resolve(ap.parse_args([*SHORT_RUN, "--out", str(out)]))
+    out = full_cycle.write_run(sc, out)
+    seen: dict[str, tuple[int, int]] = {}
+
+    def sample(g: gp.Graph) -> None:
+        for name, p in g.procs.items():
+            if name not in seen and p.popen is not None and p.popen.poll() is None:
+                pid = p.popen.pid
+                seen[name] = (os.sched_getscheduler(pid), os.sched_getparam(pid).sched_priority)
+
+    with isolation():
+        res = full_cycle.run(
+            sc,
+            out,
+            full_cycle.Options(max_sim_time=6.0, **options),
+            on_tick=sample,
+            say=lambda _t: None,
+        )
+    assert res.monitor == 3 and res.metrics is not None, res  # the sim-time limit ended it
+    return Path(out) / "bag", seen
+
+
+def assert_same_bags(a: Path, b: Path) -> None:
+    """Two bags of :func:`fly_short` are the same run: every message of every topic equal
+    (``compare_runs.compare_bags``, the wall-clock topics left out) and the same nodes
+    reporting on ``/diagnostics``. ``/controller/reel_in_speed`` is unstamped (a Float64 at
+    each change of the scheduled speed): compared as a sequence, one run's a prefix of the
+    other's, as the runs go on for different moments past 6 s before they are stopped."""
+    from kite_gu import bag as kbag
+    from kite_gu.apps.compare_runs import WALL_TOPICS, compare_bags
+    from kite_gu.ros import interface as itf
+
+    speed = itf.REEL_IN_SPEED
+    diffs, summary = compare_bags(a, b, {*WALL_TOPICS, speed})
+    assert diffs == [], summary
+    x, y = ([m.data for _, m in kbag.read_bag(p, [speed])[speed]] for p in (a, b))
+    n = min(len(x), len(y))
+    assert n > 10 and x[:n] == y[:n]
+    names = [
+        {s.name for _, m in kbag.read_bag(p, [itf.DIAGNOSTICS])[itf.DIAGNOSTICS] for s in m.status}
+        for p in (a, b)
+    ]
+    assert names[0] == names[1] and len(names[0]) >= 5, names

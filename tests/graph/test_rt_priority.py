@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import os
 import sys
-from pathlib import Path
 
 import pytest
-from rosutil import Recording, isolation
+from rosutil import Recording, assert_same_bags, fly_short
 
 from kite_gu.graph import full_cycle, topology
 from kite_gu.graph import processes as gp
@@ -88,50 +87,16 @@ def test_the_prefix_runs_the_process_and_its_threads_under_sched_fifo(tmp_path):
 
 @pytest.mark.integration
 @needs_rt
-def test_a_lockstep_run_under_sched_fifo_records_the_same_bag(tmp_path):
-    """The same short run (6 s of sim time, turbulence, one seed) with and without
-    --rt-priority: each process under the scheduling it was given while it flies, and the two
-    bags identical, message for message (nothing lost by the recorder, nothing changed)."""
-    from kite_gu import bag as kbag
-    from kite_gu.apps.compare_runs import WALL_TOPICS, compare_bags
-    from kite_gu.ros import interface as itf
-
-    argv = ["--cycles", "1", "--turbulence", "0.1", "--seed", "3", "--max-sim-time", "6"]
-    bags = {}
-    for rt in (None, PRIORITY):
-        ap = full_cycle.parser()
-        sc, out = full_cycle.resolve(ap.parse_args([*argv, "--out", str(tmp_path / f"rt{rt}")]))
-        out = full_cycle.write_run(sc, out)
-        seen: dict[str, tuple[int, int]] = {}
-
-        def sample(g: gp.Graph, seen=seen) -> None:
-            for name, p in g.procs.items():
-                if name not in seen and p.popen is not None and p.popen.poll() is None:
-                    pid = p.popen.pid
-                    seen[name] = (os.sched_getscheduler(pid), os.sched_getparam(pid).sched_priority)
-
-        with isolation():
-            res = full_cycle.run(
-                sc,
-                out,
-                full_cycle.Options(max_sim_time=6.0, rt_priority=rt),
-                on_tick=sample,
-                say=lambda _t: None,
-            )
-        assert res.monitor == 3 and res.metrics is not None, res  # the sim-time limit ended it
-        want = {n: (os.SCHED_OTHER, 0) for n in seen}
-        if rt is not None:
-            want.update({n: (os.SCHED_FIFO, rt) for n in seen if n in CONTROL})
-            want["recorder_node"] = (os.SCHED_FIFO, rt + 1)
-        assert seen == want
-        assert set(seen) >= CONTROL - {"container"} | {"recorder_node"}
-        bags[rt] = Path(out) / "bag"
-    # /controller/reel_in_speed is unstamped (a Float64 at each change of the scheduled
-    # speed): compared as a sequence, one run's a prefix of the other's, as the runs go on
-    # for different moments past 6 s before they are stopped; everything else in full
-    speed = itf.REEL_IN_SPEED
-    diffs, summary = compare_bags(bags[None], bags[PRIORITY], {*WALL_TOPICS, speed})
-    assert diffs == [], summary
-    a, b = ([m.data for _, m in kbag.read_bag(bags[k], [speed])[speed]] for k in bags)
-    n = min(len(a), len(b))
-    assert n > 10 and a[:n] == b[:n]
+def test_a_lockstep_run_under_sched_fifo_records_the_same_bag(tmp_path, plain_short_run):
+    """The same short run (rosutil.SHORT_RUN) with and without --rt-priority: each process
+    under the scheduling it was given while it flies, and the two bags identical, message for
+    message (nothing lost by the recorder, nothing changed)."""
+    plain, normal = plain_short_run
+    bag, seen = fly_short(tmp_path / "rt", rt_priority=PRIORITY)
+    assert set(seen) == set(normal) and set(seen) >= CONTROL - {"container"} | {"recorder_node"}
+    want = {n: (os.SCHED_OTHER, 0) for n in seen}
+    assert normal == want
+    want.update({n: (os.SCHED_FIFO, PRIORITY) for n in seen if n in CONTROL})
+    want["recorder_node"] = (os.SCHED_FIFO, PRIORITY + 1)
+    assert seen == want
+    assert_same_bags(plain, bag)
