@@ -40,8 +40,27 @@ def sh(*cmd: str, cwd: Path | None = None, env: dict | None = None) -> str:
     ).stdout.strip()
 
 
+WORKSPACE_VARS = ("PYTHONPATH", "AMENT_PREFIX_PATH", "COLCON_PREFIX_PATH", "CMAKE_PREFIX_PATH")
+"""what a sourced ``env.sh`` (colcon's setup) puts in the environment for this tree's workspace"""
+
+
+def tree_env() -> dict[str, str]:
+    """The environment a tree's scripts start from: this shell's, without this tree's workspace
+    and venv if ``env.sh`` was sourced (each tree's script sets up its own; an inherited
+    ``PYTHONPATH`` would make the base tree's nodes import this tree's package), with this
+    tree's venv named for both (``KITE_VENV``)."""
+    env = {k: v for k, v in os.environ.items() if k not in WORKSPACE_VARS}
+    for k in ("VIRTUAL_ENV", "VIRTUAL_ENV_PROMPT"):
+        env.pop(k, None)
+    path = env.get("PATH", "").split(os.pathsep)
+    mine = [d for d in path if d == str(REPO) or d.startswith(str(REPO) + os.sep)]
+    env["PATH"] = os.pathsep.join(d for d in path if d and d not in mine)
+    env["KITE_VENV"] = str(REPO / ".venv")
+    return env
+
+
 def fly(tree: Path, out: Path, options: list[str]) -> dict:
-    env = dict(os.environ, KITE_VENV=str(REPO / ".venv"))
+    env = tree_env()
     env.pop("ROS_DOMAIN_ID", None)  # each run picks its own
     proc = subprocess.run(
         ["bash", str(tree / "scripts" / "full_cycle.sh"), "--out", str(out), *options],
@@ -102,8 +121,7 @@ def main() -> int:
     base = out / f"tree_{rev}"
     sh("git", "worktree", "add", "--detach", str(base), rev, cwd=REPO)
     try:
-        env = dict(os.environ, KITE_VENV=str(REPO / ".venv"))
-        subprocess.run(["bash", str(base / "scripts" / "setup.sh")], env=env, check=True)
+        subprocess.run(["bash", str(base / "scripts" / "setup.sh")], env=tree_env(), check=True)
         rows: dict[str, list[dict]] = {"base": [], "this": []}
         for k in range(args.rounds):
             for side, tree in (("base", base), ("this", REPO)):
