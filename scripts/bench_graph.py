@@ -14,7 +14,9 @@ Alternating, so a change of the machine's load hits both alike. Only a benchmark
 ratios, it asserts nothing. With ``-- --realtime ...`` each run's control latency (p50 and p99
 of samples out to command in) is printed too, with the medians. ``--this-extra`` adds options
 to this tree's runs only: with ``--base HEAD`` the effect of one option alone, e.g.
-``--this-extra "--rt-priority 20"``. The worktree is removed at the end.
+``--this-extra "--rt-priority 20"``, or ``--this-extra=--compose`` (with ``=`` where the value
+starts with ``--``). Each tree's runs start without this tree's workspace in the environment
+(a sourced ``env.sh``), as its own script sets up its own. The worktree is removed at the end.
 """
 
 from __future__ import annotations
