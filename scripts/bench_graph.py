@@ -42,8 +42,15 @@ def sh(*cmd: str, cwd: Path | None = None, env: dict | None = None) -> str:
     ).stdout.strip()
 
 
-WORKSPACE_VARS = ("PYTHONPATH", "AMENT_PREFIX_PATH", "COLCON_PREFIX_PATH", "CMAKE_PREFIX_PATH")
-"""what a sourced ``env.sh`` (colcon's setup) puts in the environment for this tree's workspace"""
+WORKSPACE_VARS = (
+    "PYTHONPATH",
+    "AMENT_PREFIX_PATH",
+    "COLCON_PREFIX_PATH",
+    "CMAKE_PREFIX_PATH",
+    "VIRTUAL_ENV",
+    "VIRTUAL_ENV_PROMPT",
+)
+"""what a sourced ``env.sh`` (the venv's activate, colcon's setup) puts in the environment"""
 
 
 def tree_env() -> dict[str, str]:
@@ -52,11 +59,11 @@ def tree_env() -> dict[str, str]:
     ``PYTHONPATH`` would make the base tree's nodes import this tree's package), with this
     tree's venv named for both (``KITE_VENV``)."""
     env = {k: v for k, v in os.environ.items() if k not in WORKSPACE_VARS}
-    for k in ("VIRTUAL_ENV", "VIRTUAL_ENV_PROMPT"):
-        env.pop(k, None)
+    ours = (str(REPO), str(REPO) + os.sep)
     path = env.get("PATH", "").split(os.pathsep)
-    mine = [d for d in path if d == str(REPO) or d.startswith(str(REPO) + os.sep)]
-    env["PATH"] = os.pathsep.join(d for d in path if d and d not in mine)
+    env["PATH"] = os.pathsep.join(
+        d for d in path if d and d != ours[0] and not d.startswith(ours[1])
+    )
     env["KITE_VENV"] = str(REPO / ".venv")
     return env
 

@@ -274,14 +274,16 @@ SHORT_RUN = ["--cycles", "1", "--turbulence", "0.1", "--seed", "3", "--max-sim-t
 
 
 def fly_short(out: Path, **options) -> tuple[Path, dict[str, tuple[int, int]]]:
-    """Fly :data:`SHORT_RUN` into ``out`` through ``full_cycle.run`` with
-    ``full_cycle.Options(**options)``, in a fresh domain; return its bag and the scheduling
-    ``{process name: (policy, priority)}`` each process had while it flew (sampled by the
-    monitor's tick)."""
+    """Fly :data:`SHORT_RUN` into ``out`` through ``full_cycle.run``, its options those of
+    :data:`SHORT_RUN` with ``options`` replaced (fields of ``full_cycle.Options``), in a fresh
+    domain; return its bag and the scheduling ``{process name: (policy, priority)}`` each
+    process had while it flew (sampled by the monitor's tick)."""
+    from dataclasses import replace
+
     from kite_gu.graph import full_cycle
 
-    ap = full_cycle.parser()
-    sc, out = full_cycle.resolve(ap.parse_args([*SHORT_RUN, "--out", str(out)]))
+    args = full_cycle.parser().parse_args([*SHORT_RUN, "--out", str(out)])
+    sc, out = full_cycle.resolve(args)
     out = full_cycle.write_run(sc, out)
     seen: dict[str, tuple[int, int]] = {}
 
@@ -295,7 +297,7 @@ def fly_short(out: Path, **options) -> tuple[Path, dict[str, tuple[int, int]]]:
         res = full_cycle.run(
             sc,
             out,
-            full_cycle.Options(max_sim_time=6.0, **options),
+            replace(full_cycle.Options.from_args(args), **options),
             on_tick=sample,
             say=lambda _t: None,
         )
@@ -313,14 +315,12 @@ def assert_same_bags(a: Path, b: Path) -> None:
     from kite_gu.apps.compare_runs import WALL_TOPICS, compare_bags
     from kite_gu.ros import interface as itf
 
-    speed = itf.REEL_IN_SPEED
+    speed, diag = itf.REEL_IN_SPEED, itf.DIAGNOSTICS
     diffs, summary = compare_bags(a, b, {*WALL_TOPICS, speed})
     assert diffs == [], summary
-    x, y = ([m.data for _, m in kbag.read_bag(p, [speed])[speed]] for p in (a, b))
+    read = [kbag.read_bag(p, [speed, diag]) for p in (a, b)]
+    x, y = ([m.data for _, m in r[speed]] for r in read)
     n = min(len(x), len(y))
     assert n > 10 and x[:n] == y[:n]
-    names = [
-        {s.name for _, m in kbag.read_bag(p, [itf.DIAGNOSTICS])[itf.DIAGNOSTICS] for s in m.status}
-        for p in (a, b)
-    ]
+    names = [{s.name for _, m in r[diag] for s in m.status} for r in read]
     assert names[0] == names[1] and len(names[0]) >= 5, names

@@ -232,6 +232,21 @@ class Options:
     """SCHED_FIFO priority of the control path (checked: :func:`topology.check_realtime`;
     :func:`topology.realtime_prefix`); ``None``: normal scheduling"""
 
+    @classmethod
+    def from_args(cls, args: argparse.Namespace) -> Options:
+        """The graph options of :func:`parser`'s ``args`` (after :func:`resolve`): the one
+        mapping of those options, for full_cycle.sh and the scripts that take its options."""
+        return cls(
+            args.compression,
+            args.compose,
+            args.max_sim_time,
+            record=not args.no_record,
+            viz=args.viz,
+            foxglove_port=args.foxglove_port if args.foxglove else None,
+            namespace=args.namespace,
+            rt_priority=args.rt_priority,
+        )
+
     def control_prefix(self) -> list[str]:
         """The command prefix of sim_node and the control nodes (or their container)."""
         rt = self.rt_priority
@@ -423,16 +438,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{ap.prog}: error: {exc}", file=sys.stderr)
         return 2
     out = write_run(sc, out)
-    opts = Options(
-        args.compression,
-        args.compose,
-        args.max_sim_time,
-        record=not args.no_record,
-        viz=args.viz,
-        foxglove_port=args.foxglove_port if args.foxglove else None,
-        namespace=args.namespace,
-        rt_priority=args.rt_priority,
-    )
+    opts = Options.from_args(args)
     try:
         with interrupt_on_signals():
             res = run(sc, out, opts)
