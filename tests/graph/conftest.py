@@ -3,7 +3,7 @@
 
 import pytest
 
-NOT_FLOWN = {"test_graph_processes.py", "test_rundir.py"}
+NOT_FLOWN = {"test_graph_processes.py", "test_rundir.py", "test_soak.py"}
 """modules of this group that start plain Python children or none, not the graph"""
 
 

@@ -97,12 +97,14 @@ def main(argv: list[str] | None = None) -> int:
         ]
     )
     try:
+        if fargs.no_record:
+            raise ConfigError("--no-record: the soak checks the bag; it flies recorded")
         sc, out = full_cycle.resolve(fargs)
     except ConfigError as exc:
         print(f"soak.sh: error: {exc}", file=sys.stderr)
         return 2
     out = full_cycle.write_run(sc, out)
-    opts = full_cycle.Options(fargs.compression, fargs.compose, fargs.max_sim_time)
+    opts = full_cycle.Options.from_args(fargs)
     sampler = MemorySampler(out / "memory.csv")
     try:
         with interrupt_on_signals():
