@@ -2,10 +2,12 @@
 controllers (core/control/) on the ROS graph.
 
 Answers every ``/estimator/estimate`` with ``/gu/steering_cmd`` of the same stamp, publishes
-``/controller/state`` (references, errors, target, gains, the mode as ``mode_code``) and
-``/controller/phase`` (latched, on every change). A malformed estimate message is refused and
-answered with the safe command (neutral steering) so the lockstep never waits for nothing;
-invalid estimates are handled by the supervisor (``safe`` phase after its timeout).
+``/controller/state`` (references, errors, target, gains, the mode as ``mode_code``),
+``/controller/phase``, ``/controller/reel_in_scale`` and ``/controller/reel_in_speed`` (each
+latched, on every change; the reel-in rules: kite_gu.ros.latched). A malformed estimate message
+is refused and answered with the safe command (neutral steering) so the lockstep never waits
+for nothing; invalid estimates are handled by the supervisor (``safe`` phase after its
+timeout).
 
 The elevation controller's design (gains, ``delta_eq`` schedule) is computed at start from the
 configuration (the controller's model of the wing, ``config``); a configuration without a
@@ -57,7 +59,7 @@ from kite_gu.core import control as ctl
 from kite_gu.core.errors import ConfigError
 from kite_gu.core.estimator import Estimate
 from kite_gu.core.schedule import load_schedule
-from kite_gu.ros import codecs, connect, fastmsg
+from kite_gu.ros import codecs, connect, fastmsg, latched
 from kite_gu.ros import interface as itf
 from kite_gu.ros.node_base import KiteNode, run_node
 from kite_gu.ros.polled import PolledClock
@@ -104,8 +106,8 @@ class ControllerNode(KiteNode):
         self.pub_speed = self.create_publisher(
             Float64, itf.relative(itf.REEL_IN_SPEED), itf.LATCHED_QOS
         )
-        self._scale = math.nan
-        self._speed = math.nan
+        self._scale = latched.Latch(latched.scale_changed)
+        self._speed = latched.Latch(latched.speed_changed)
         self._picks = 0  # the supervisor's schedule picks logged
         # header.frame_id: this process as the command's source (sim_node arbitrates)
         self._cmd_wire = codecs.steering_cmd_wire(fastmsg.source_id(self.get_name()))
@@ -204,20 +206,13 @@ class ControllerNode(KiteNode):
             self.pub_phase.publish(String(data=self._phase.value))
             self.get_logger().info(f"phase: {phase}")
 
-    def _publish_scale(self, scale: float) -> None:
-        """The supervisor's reel-in scale, whenever it changes (the reeling node applies it)."""
-        if scale == self._scale or (scale != scale and self._scale != self._scale):
-            return
-        self._scale = scale
-        self.pub_scale.publish(Float64(data=float(scale)))
-
-    def _publish_speed(self, speed: float) -> None:
-        """The scheduled reel-in speed, whenever it changes by 1 mm/s or more (the reeling
-        node applies it)."""
-        if not speed == speed or (self._speed == self._speed and abs(speed - self._speed) < 1e-3):
-            return
-        self._speed = speed
-        self.pub_speed.publish(Float64(data=float(speed)))
+    def _publish_latched(self, out: ctl.ControlOutput) -> None:
+        """The supervisor's reel-in scale and scheduled reel-in speed, each when it changes
+        (the rules: kite_gu.ros.latched; the reeling node applies them)."""
+        if self._scale.offer(out.reel_in_scale):
+            self.pub_scale.publish(Float64(data=float(out.reel_in_scale)))
+        if self._speed.offer(out.reel_in_speed):
+            self.pub_speed.publish(Float64(data=float(out.reel_in_speed)))
 
     def _on_estimate(self, data: bytes) -> None:
         self.fed(itf.ESTIMATE)
@@ -276,8 +271,7 @@ class ControllerNode(KiteNode):
         # phase and reel-in scale before the command: the reeling uses them for the next drum
         # sample, which the ground unit publishes only once this command has arrived
         self._publish_phase(out.phase)
-        self._publish_scale(out.reel_in_scale)
-        self._publish_speed(out.reel_in_speed)
+        self._publish_latched(out)
         self._send(sec, nsec, out.delta_ref)
         values = codecs.controller_state_values(out)
         self.pub_state.publish(self._state_wire.encode(*fastmsg.split_stamp(est.t), values))

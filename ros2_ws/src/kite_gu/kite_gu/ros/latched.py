@@ -1,0 +1,58 @@
+"""When the controller publishes its latched reel-in values (the one definition).
+
+``controller_node`` publishes ``/controller/reel_in_scale`` and ``/controller/reel_in_speed``
+(latched, depth 1) only when the value changes, and puts both into every step's
+``/controller/state`` too. The same rule applied to the recorded states therefore gives every
+change the controller published, which is how a bag is checked for a lost change
+(:mod:`kite_gu.analysis.completeness`): a change lost from a depth-1 writer's history cannot be
+recovered by any reader, so nothing else would show it.
+
+Plain Python, no rclpy.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+
+#: [m/s] the smallest change of the scheduled reel-in speed that is published
+SPEED_RESOLUTION = 1e-3
+
+
+def scale_changed(last: float, new: float) -> bool:
+    """Whether a reel-in scale ``new`` is published after ``last`` (NaN: none yet): on any
+    change, NaN equal to NaN."""
+    return not (new == last or (new != new and last != last))
+
+
+def speed_changed(last: float, new: float) -> bool:
+    """Whether a scheduled reel-in speed ``new`` is published after ``last`` (NaN: none yet):
+    never NaN (not scheduled), else the first one and every change of
+    :data:`SPEED_RESOLUTION` or more."""
+    if not new == new:
+        return False
+    return not (last == last and abs(new - last) < SPEED_RESOLUTION)
+
+
+class Latch:
+    """The last published value of one latched topic and its rule."""
+
+    def __init__(self, changed: Callable[[float, float], bool]) -> None:
+        self.changed = changed
+        self.last = math.nan
+        self.published = 0
+        """values published so far"""
+
+    def offer(self, value: float) -> bool:
+        """Whether ``value`` is to be published (then it is the new last value)."""
+        if not self.changed(self.last, value):
+            return False
+        self.last = value
+        self.published += 1
+        return True
+
+
+def published(values: Iterable[float], changed: Callable[[float, float], bool]) -> list[float]:
+    """The values a :class:`Latch` with ``changed`` publishes when offered ``values`` in order."""
+    latch = Latch(changed)
+    return [v for v in values if latch.offer(v)]
