@@ -277,7 +277,8 @@ def fly_short(out: Path, **options) -> tuple[Path, dict[str, tuple[int, int]]]:
     """Fly :data:`SHORT_RUN` into ``out`` through ``full_cycle.run``, its options those of
     :data:`SHORT_RUN` with ``options`` replaced (fields of ``full_cycle.Options``), in a fresh
     domain; return its bag and the scheduling ``{process name: (policy, priority)}`` each
-    process had while it flew (sampled by the monitor's tick)."""
+    process had while it flew (sampled by the monitor's tick). The bag must hold every message
+    of the run (bag_metrics' ``bag_completeness``)."""
     from dataclasses import replace
 
     from kite_gu.graph import full_cycle
@@ -302,6 +303,9 @@ def fly_short(out: Path, **options) -> tuple[Path, dict[str, tuple[int, int]]]:
             say=lambda _t: None,
         )
     assert res.monitor == 3 and res.metrics is not None, res  # the sim-time limit ended it
+    # nothing lost: every step's messages, every latched reel-in change (bag_metrics' check)
+    complete = json.loads((Path(out) / "metrics.json").read_text())["bag_completeness"]
+    assert complete["complete"], complete
     return Path(out) / "bag", seen
 
 

@@ -56,6 +56,9 @@ def test_the_cycles_complete_through_the_graph(flown):
     assert m["complete_cycles"] == CYCLES[name]
     assert m["within_safety_bounds"]
     assert m["missed_deadlines"] == 0
+    # nothing lost: every step's messages, every latched reel-in change (the summary says it)
+    assert m["bag_completeness"]["complete"], m["bag_completeness"]
+    assert "0 lost, 0 repeated;" in proc.stdout and "(complete)" in proc.stdout
     for c in m["cycles"]:
         assert c["complete"]
         assert c["net_energy"] > 0.0, c

@@ -4,8 +4,10 @@ runner: :func:`kite_gu.core.metrics.cycle_metrics`).
 Reads the truth (``/sim/state``, ``/sim/wind``) and the controller's phase, reference and
 scheduled reel-in speed (``/controller/state``), joined by stamp, and writes ``metrics.json``
 with the per-cycle metrics, the requested reel-in speed (the run's ``params.yaml``), the
-sim_node's missed deadlines and the real-time factor (from its last ``/diagnostics``). Prints
-the per-cycle table.
+sim_node's missed deadlines, the real-time factor (from its last ``/diagnostics``) and
+whether the bag holds every message of the run (``bag_completeness``:
+:func:`kite_gu.analysis.completeness.check`, reported, not part of the exit code). Prints the
+per-cycle table.
 
     python -m kite_gu.apps.bag_metrics BAG [--out metrics.json] [--cycles N]
 
@@ -21,6 +23,7 @@ import sys
 from pathlib import Path
 
 from kite_gu import bag as kbag
+from kite_gu.analysis import completeness
 from kite_gu.analysis.series import load_run
 from kite_gu.core.metrics import cycle_metrics, format_table
 from kite_gu.ros import interface as itf
@@ -76,6 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         reel_in_speed=run["reel_in_speed"],
         reel_speed=run["reel_speed"],
     )
+    complete = completeness.check(args.bag)
     diag = run["diagnostics"]
     t_end = float(run["t"][-1]) if len(run["t"]) else 0.0
     latency = {}
@@ -85,9 +89,9 @@ def main(argv: list[str] | None = None) -> int:
                 k: float(diag[f"latency_{topic}_{k}"])
                 for k in ("p50_ms", "p99_ms", "max_ms", "samples")
             }
-    complete = [c for c in cycles if c.complete]
-    safe = all(c.min_elevation > args.min_elevation for c in complete)
-    enough = len(complete) >= args.cycles if args.cycles else bool(complete)
+    done = [c for c in cycles if c.complete]
+    safe = all(c.min_elevation > args.min_elevation for c in done)
+    enough = len(done) >= args.cycles if args.cycles else bool(done)
     summary = {
         "bag": str(args.bag),
         "sim_time": t_end,
@@ -101,18 +105,21 @@ def main(argv: list[str] | None = None) -> int:
         "control_latency": latency or None,
         # the requested reel-in speed of the run's params.yaml (the flown one is per cycle)
         "reel_in_speed_requested": requested_reel_in_speed(run["params"]),
-        "complete_cycles": len(complete),
+        "complete_cycles": len(done),
         "within_safety_bounds": bool(safe),
         "cycles": [c.as_dict() for c in cycles],
+        # every step's messages and every latched change recorded (lockstep; reported only)
+        "bag_completeness": complete,
     }
     if args.out:
         Path(args.out).write_text(json.dumps(summary, indent=2) + "\n")
     print(format_table(cycles))
     rt = f", {summary['real_time_factor']:.1f}x real time" if args.wall_time else ""
     print(
-        f"{len(complete)} complete cycles in {t_end:.1f} s of sim time{rt}; missed deadlines "
+        f"{len(done)} complete cycles in {t_end:.1f} s of sim time{rt}; missed deadlines "
         f"{summary['missed_deadlines']}"
     )
+    print(completeness.summary(complete))
     for topic, lat in latency.items():
         print(
             f"control latency {topic}: p50 {lat['p50_ms']:.2f} ms, p99 {lat['p99_ms']:.2f} ms,"

@@ -5,11 +5,9 @@ whether the bag holds every message of every lockstep step.
 
 Memory: ``DIR/memory.csv`` (wall time, node, RSS); per node the median RSS of the first and of
 the last quarter of the run (after the first 20 s of start-up) and the growth between them.
-Completeness: in lockstep every step ``t_k`` of ``/sim/state`` must have exactly one message
-stamped ``t_k`` on each of ``/gu/line_angles``, ``/gu/drums``, ``/estimator/estimate``,
-``/gu/steering_cmd``, ``/gu/main_drum_cmd``, ``/controller/state`` and ``/reeling/state`` (the
-last few steps in flight when the nodes were stopped excepted); a missing or duplicated stamp
-is a lost or repeated message. Writes ``DIR/soak.json``; exit 0 when every check holds.
+Completeness (:mod:`kite_gu.analysis.completeness`): every lockstep step's message on each
+step topic exactly once, and every change of the latched reel-in topics the controller
+published. Writes ``DIR/soak.json``; exit 0 when every check holds.
 """
 
 from __future__ import annotations
@@ -22,21 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from kite_gu.analysis import rawbag
-from kite_gu.ros import interface as itf
-from kite_gu.ros.fastmsg import read_stamp
+from kite_gu.analysis import completeness
 
-STEP_TOPICS = (
-    itf.LINE_ANGLES,
-    itf.DRUMS,
-    itf.ESTIMATE,
-    itf.STEERING_CMD,
-    itf.MAIN_DRUM_CMD,
-    itf.CONTROLLER_STATE,
-    itf.REELING_STATE,
-)
 MEMORY_GROWTH_LIMIT = 0.10  # relative, first quarter -> last quarter
-IN_FLIGHT = 3  # steps at the end that may lack their answers when the nodes are stopped
 WARMUP = 20.0  # [s] of wall time not counted (imports, discovery, first allocations)
 
 
@@ -63,36 +49,6 @@ def memory(path: Path) -> dict[str, dict[str, float]]:
     return out
 
 
-def completeness(bag: Path) -> dict:
-    raw = rawbag.read_raw(
-        bag,
-        lambda have: [t for t in (itf.SIM_STATE, *STEP_TOPICS) if t in have],
-        (itf.SIM_STATE, *STEP_TOPICS),
-    )
-    stamps = {}
-    for topic in (itf.SIM_STATE, *STEP_TOPICS):
-        msgs = raw.messages.get(topic, [])
-        s = [read_stamp(d) for _, d in msgs]
-        stamps[topic] = np.array([a * 1_000_000_000 + b for a, b in s if a is not None], np.int64)
-    steps = np.unique(stamps[itf.SIM_STATE])
-    steps = steps[1:]  # t = 0: the truth only, no samples to answer (docs/interfaces.md)
-    end = steps[-IN_FLIGHT] if steps.size > IN_FLIGHT else steps[-1:]
-    want = steps[steps < end]
-    out = {"steps": int(want.size), "truncated": raw.truncated or "", "topics": {}}
-    for topic in STEP_TOPICS:
-        got = stamps[topic]
-        inside = got[got < end]
-        uniq, counts = np.unique(inside, return_counts=True)
-        missing = np.setdiff1d(want, uniq)
-        out["topics"][topic] = {
-            "messages": int(got.size),
-            "missing_steps": int(missing.size),
-            "repeated_steps": int(np.sum(counts > 1)),
-            "first_missing_s": float(missing[0] * 1e-9) if missing.size else None,
-        }
-    return out
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="soak_report", description=__doc__.split("\n")[0])
     ap.add_argument("dir", type=Path)
@@ -103,17 +59,16 @@ def main(argv: list[str] | None = None) -> int:
     try:
         metrics = json.loads((d / "metrics.json").read_text())
         mem = memory(d / "memory.csv")
-        bag = completeness(d / "bag")
+        bag = completeness.check(d / "bag")
     except (OSError, ValueError, KeyError) as exc:
         print(f"soak_report: error: {exc}", file=sys.stderr)
         return 2
-    lost = sum(t["missing_steps"] + t["repeated_steps"] for t in bag["topics"].values())
     flat = all(m.get("growth", 0.0) <= MEMORY_GROWTH_LIMIT for m in mem.values())
     checks = {
         "full_cycle_exit_0": args.full_cycle_exit == 0,
         "cycles_complete": metrics.get("complete_cycles", 0) >= args.cycles,
         "no_missed_deadlines": metrics.get("missed_deadlines") == 0,
-        "bag_complete": lost == 0 and not bag["truncated"],
+        "bag_complete": bag["complete"],
         "memory_flat": flat,
     }
     report = {
@@ -142,6 +97,11 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"  {topic:22s} {t['messages']:8d} messages, missing {t['missing_steps']}, "
             f"repeated {t['repeated_steps']}"
+        )
+    for topic, t in bag["latched"].items():
+        print(
+            f"  {topic:22s} {t['recorded']:8d} messages, {t['published']} changes published, "
+            f"lost {t['lost']}, unexpected {t['unexpected']}"
         )
     for name, ok in checks.items():
         print(f"  {'ok  ' if ok else 'FAIL'} {name}")
