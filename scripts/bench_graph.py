@@ -9,7 +9,8 @@ tree's venv), then flies ``scripts/full_cycle.sh`` of both trees alternately, N 
 (default 3; one power cycle of the default scenario unless options are given), and prints per
 run the real-time factor (sim seconds per wall second, sim_node's own figure from the bag's
 last diagnostics; with ``--no-record`` the launcher's, from sim_node's start), the missed
-deadlines and the messages recorded, then the median of each side and their ratio.
+deadlines, the messages recorded and whether the run found its bag complete (its
+``metrics.json``), then the median of each side and their ratio.
 Alternating, so a change of the machine's load hits both alike. Only a benchmark: it prints
 ratios, it asserts nothing. With ``-- --realtime ...`` each run's control latency (p50 and p99
 of samples out to command in) is printed too, with the medians. ``--this-extra`` adds options
@@ -95,7 +96,14 @@ def fly(tree: Path, out: Path, options: list[str]) -> dict:
         "rtf": rtf,
         "missed": m.get("missed_deadlines"),
         "messages": sum(counts.values()),
+        # the run's own check of its bag (trees since 2026-12-24; None: not there)
+        "complete": m.get("bag_completeness", {}).get("complete"),
     }
+
+
+def _complete(r: dict) -> str:
+    """`` (complete)`` or `` (NOT complete)``: the run's check of its bag, where it has one."""
+    return "" if r["complete"] is None else " (complete)" if r["complete"] else " (NOT complete)"
 
 
 def _latency(r: dict) -> str:
@@ -140,7 +148,7 @@ def main() -> int:
                 print(
                     f"round {k + 1} {side:4} ({rev if side == 'base' else 'this tree'}): "
                     f"{r['rtf']:.2f}x real time, exit {r['exit']}, missed deadlines "
-                    f"{r['missed']}, {r['messages']} messages{_latency(r)}",
+                    f"{r['missed']}, {r['messages']} messages{_complete(r)}{_latency(r)}",
                     flush=True,
                 )
         med = {s: statistics.median(r["rtf"] for r in rows[s]) for s in rows}
