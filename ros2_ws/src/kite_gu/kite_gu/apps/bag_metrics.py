@@ -63,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         run = read_run(args.bag)
+        complete = completeness.check(args.bag)
     except (kbag.BagError, KeyError, OSError, ValueError) as exc:
         print(f"bag_metrics: error: {exc}", file=sys.stderr)
         return 2
@@ -79,7 +80,6 @@ def main(argv: list[str] | None = None) -> int:
         reel_in_speed=run["reel_in_speed"],
         reel_speed=run["reel_speed"],
     )
-    complete = completeness.check(args.bag)
     diag = run["diagnostics"]
     t_end = float(run["t"][-1]) if len(run["t"]) else 0.0
     latency = {}

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from kite_gu import bag as kbag
 from kite_gu.analysis import completeness
 
 MEMORY_GROWTH_LIMIT = 0.10  # relative, first quarter -> last quarter
@@ -60,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         metrics = json.loads((d / "metrics.json").read_text())
         mem = memory(d / "memory.csv")
         bag = completeness.check(d / "bag")
-    except (OSError, ValueError, KeyError) as exc:
+    except (kbag.BagError, OSError, ValueError, KeyError) as exc:
         print(f"soak_report: error: {exc}", file=sys.stderr)
         return 2
     flat = all(m.get("growth", 0.0) <= MEMORY_GROWTH_LIMIT for m in mem.values())
