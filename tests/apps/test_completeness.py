@@ -124,6 +124,19 @@ def test_a_repeated_or_changed_latched_value_is_unexpected(tmp_path):
 
 
 @needs_ref
+def test_a_value_said_again_after_the_last_change_is_unexpected(tmp_path, reference):
+    """As a controller restarted after the last change does: the same value once more."""
+    last = reference["latched"][itf.REEL_IN_SCALE]["recorded"] - 1
+
+    def again(topic, k, raw):
+        return [raw, raw] if (topic, k) == (itf.REEL_IN_SCALE, last) else [raw]
+
+    r = completeness.check(_copy(tmp_path / "again", again))
+    s = r["latched"][itf.REEL_IN_SCALE]
+    assert (s["lost"], s["unexpected"], r["complete"]) == (0, 1, False)
+
+
+@needs_ref
 def test_a_lost_or_repeated_step_message_is_found_with_its_time(tmp_path, reference):
     def edit(topic, k, raw):
         if (topic, k) == (itf.DRUMS, 1000):

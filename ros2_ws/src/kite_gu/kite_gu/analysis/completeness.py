@@ -11,10 +11,11 @@ Latched changes: the controller publishes ``/controller/reel_in_scale`` and
 ``/controller/reel_in_speed`` only when the value changes (:mod:`kite_gu.ros.latched`), and
 both values are in every ``/controller/state``. The rule applied to the recorded states of
 the counted steps gives the changes the controller published there; the recorded latched
-messages must begin with exactly these, in order (changes of the last steps may follow). A
-change lost from a depth-1 writer's history cannot be recovered by any reader: this is the only
-way one run shows it. A controller restarted mid-run (the process fault
-``kill:controller_node@T``) publishes its current values again, which shows here as unexpected.
+messages must begin with exactly these, in order (up to :data:`IN_FLIGHT` changes of the last
+steps may follow). A change lost from a depth-1 writer's history cannot be recovered by any
+reader: this is the only way one run shows it. A controller restarted mid-run (the process
+fault ``kill:controller_node@T``) publishes its current values again, which shows here as
+unexpected (and its lost steps as missing).
 
     from kite_gu.analysis.completeness import check
     report = check("bags/run1/bag")  # report["complete"]
@@ -61,9 +62,12 @@ def _same(a: float, b: float) -> bool:
     return a == b or (a != a and b != b)
 
 
-def _compare(want: list[float], got: list[float]) -> dict:
+def _compare(want: list[float], got: list[float], rule) -> dict:
     """The recorded changes ``got`` against the published ``want``: how many of ``want`` are
-    not in ``got`` (in order), how many of ``got``'s first ``len(want)`` matched nothing."""
+    not in ``got`` (in order); how many of ``got`` are unexpected: before its last match, the
+    ones that matched nothing; after it (the last steps' changes), more than
+    :data:`IN_FLIGHT`, or a value that is no change by ``rule`` (a restarted controller saying
+    its value again)."""
     i = lost = 0
     first_lost = None
     for k, v in enumerate(want):
@@ -76,6 +80,12 @@ def _compare(want: list[float], got: list[float]) -> dict:
             continue
         i = j + 1
     unexpected = i - (len(want) - lost)
+    tail = got[i:]
+    unexpected += max(0, len(tail) - IN_FLIGHT)
+    prev = got[i - 1] if i else float("nan")
+    for v in tail[:IN_FLIGHT]:
+        unexpected += not rule(prev, v)
+        prev = v
     return {
         "published": len(want),
         "recorded": len(got),
@@ -136,7 +146,7 @@ def check(bag: str | Path) -> dict:
             out["latched"][topic] = {"recorded": len(got), "unchecked": f"no {joint} in states"}
             continue
         values = state.position[counted, names.index(joint)].tolist()
-        out["latched"][topic] = _compare(latched.published(values, rule), got)
+        out["latched"][topic] = _compare(latched.published(values, rule), got, rule)
     out["complete"] = (
         not out["truncated"]
         and all(t["missing_steps"] + t["repeated_steps"] == 0 for t in out["topics"].values())
