@@ -38,12 +38,12 @@ def test_the_speed_is_published_from_one_millimetre_per_second_on_never_unknown(
     assert not rule(2.0, NAN) and not rule(NAN, NAN)  # not scheduled: nothing said
 
 
-def test_a_latch_publishes_what_its_rule_says_and_counts_it():
+def test_a_latch_publishes_what_its_rule_says():
     values = [NAN, 2.0, 2.0004, 2.0008, 2.0012, 2.5, NAN, 2.5]
     assert latched.published(values, latched.speed_changed) == [2.0, 2.0012, 2.5]
     latch = latched.Latch(latched.speed_changed)
     assert [latch.offer(v) for v in values] == [False, True, False, False, True, True, False, False]
-    assert latch.published == 3 and latch.last == 2.5
+    assert latch.last == 2.5
     # against the last published value, not the last offered: a slow drift is said
     assert latched.published([1.0, 1.0006, 1.0012], latched.speed_changed) == [1.0, 1.0012]
 

@@ -58,10 +58,6 @@ def _float64(data: bytes) -> float:
     return float(rawbag.decode("std_msgs/msg/Float64", data).data)
 
 
-def _same(a: float, b: float) -> bool:
-    return a == b or (a != a and b != b)
-
-
 def _compare(want: list[float], got: list[float], rule) -> dict:
     """The recorded changes ``got`` against the published ``want``: how many of ``want`` are
     not in ``got`` (in order); how many of ``got`` are unexpected: before its last match, the
@@ -72,7 +68,7 @@ def _compare(want: list[float], got: list[float], rule) -> dict:
     first_lost = None
     for k, v in enumerate(want):
         j = i
-        while j < len(got) and not _same(got[j], v):
+        while j < len(got) and not latched.same(got[j], v):
             j += 1
         if j == len(got):  # not recorded (the rest still matched from i)
             lost += 1
@@ -134,15 +130,14 @@ def check(bag: str | Path) -> dict:
             "first_missing_s": float(missing[0] * 1e-9) if missing.size else None,
         }
     states = raw.messages.get(itf.CONTROLLER_STATE, [])
-    # the names of the bag's own layout (an older bag's state has fewer joints)
-    names = tuple(rawbag.decode("sensor_msgs/msg/JointState", states[0][1]).name) if states else ()
-    state = rawbag.read_joints(states, names)
+    names = itf.CONTROLLER_NAMES
+    state, lacking = rawbag.read_joints_by_name(states, names)  # an older bag's layout too
     _, first = np.unique(state.stamp_ns, return_index=True)  # stamp order, repeats once
     counted = first[state.stamp_ns[first] < end]
     out["latched"] = {}
     for topic, (joint, rule) in LATCHED.items():
         got = [_float64(d) for _, d in raw.messages.get(topic, [])]
-        if joint not in names:
+        if not state.stamp_ns.size or joint in lacking:
             out["latched"][topic] = {"recorded": len(got), "unchecked": f"no {joint} in states"}
             continue
         values = state.position[counted, names.index(joint)].tolist()

@@ -23,7 +23,7 @@ from __future__ import annotations
 import mmap
 import struct
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -509,6 +509,37 @@ def read_joints(msgs: list[tuple[int, bytes]], names: tuple[str, ...]) -> Joints
         frames[good].tolist(),
         skipped,
     )
+
+
+def read_joints_by_name(
+    msgs: list[tuple[int, bytes]], names: tuple[str, ...]
+) -> tuple[Joints, list[str]]:
+    """:func:`read_joints` with the columns ``names``, and the names the messages lack: a bag
+    of an earlier layout (other joint names, e.g. before positions were added) is read by name,
+    the columns it does not have NaN."""
+    cur = read_joints(msgs, names)
+    if cur.stamp_ns.size or not msgs:
+        return cur, []
+    try:
+        recorded = tuple(decode("sensor_msgs/msg/JointState", msgs[0][1]).name)
+    except Exception:  # noqa: BLE001 - a damaged first message: nothing more to read
+        return cur, []
+    old = read_joints(msgs, recorded)
+    if not old.stamp_ns.size or not set(recorded) & set(names):
+        return cur, []
+    cols = [recorded.index(n) if n in recorded else -1 for n in names]
+
+    def remap(a: np.ndarray) -> np.ndarray:
+        out = np.full((a.shape[0], len(names)), np.nan)
+        for i, j in enumerate(cols):
+            if j >= 0:
+                out[:, i] = a[:, j]
+        return out
+
+    missing = [n for n, j in zip(names, cols, strict=True) if j < 0]
+    return replace(
+        old, position=remap(old.position), velocity=remap(old.velocity), effort=remap(old.effort)
+    ), missing
 
 
 def _keep(idx: np.ndarray, m: np.ndarray, ok: np.ndarray, slow: list[int]):

@@ -20,7 +20,6 @@ topics each needs; :attr:`Run.unavailable` says, per product, what is missing.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -258,33 +257,12 @@ def _ffill(a: np.ndarray, first: float) -> np.ndarray:
 
 
 def _read_layout(topic: str, msgs: list, names: tuple[str, ...], notes: list[str]) -> rawbag.Joints:
-    """A JointState ``topic`` with the columns ``names``; a bag of an earlier layout (other
-    joint names, e.g. before positions were added) is read by name, with the columns it does
-    not have NaN (and a note saying which)."""
-    cur = rawbag.read_joints(msgs, names)
-    if cur.stamp_ns.size or not msgs:
-        return cur
-    try:
-        recorded = tuple(rawbag.decode("sensor_msgs/msg/JointState", msgs[0][1]).name)
-    except Exception:  # noqa: BLE001 - a damaged first message: nothing more to read
-        return cur
-    old = rawbag.read_joints(msgs, recorded)
-    if not old.stamp_ns.size or not set(recorded) & set(names):
-        return cur
-    cols = [recorded.index(n) if n in recorded else -1 for n in names]
-
-    def remap(a: np.ndarray) -> np.ndarray:
-        out = np.full((a.shape[0], len(names)), np.nan)
-        for i, j in enumerate(cols):
-            if j >= 0:
-                out[:, i] = a[:, j]
-        return out
-
-    if missing := [n for n, j in zip(names, cols, strict=True) if j < 0]:
+    """A JointState ``topic`` with the columns ``names`` (:func:`.rawbag.read_joints_by_name`:
+    a bag of an earlier layout read by name), with a note naming the columns it lacks."""
+    joints, missing = rawbag.read_joints_by_name(msgs, names)
+    if missing:
         notes.append(f"{topic}: an earlier layout; {', '.join(missing)} not recorded (NaN)")
-    return dataclasses.replace(
-        old, position=remap(old.position), velocity=remap(old.velocity), effort=remap(old.effort)
-    )
+    return joints
 
 
 def radial_wind(theta, phi, wx, wy, wz=0.0):

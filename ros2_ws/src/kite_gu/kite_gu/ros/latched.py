@@ -19,10 +19,15 @@ from collections.abc import Callable, Iterable
 SPEED_RESOLUTION = 1e-3
 
 
+def same(a: float, b: float) -> bool:
+    """``a == b``, NaN equal to NaN."""
+    return a == b or (a != a and b != b)
+
+
 def scale_changed(last: float, new: float) -> bool:
     """Whether a reel-in scale ``new`` is published after ``last`` (NaN: none yet): on any
     change, NaN equal to NaN."""
-    return not (new == last or (new != new and last != last))
+    return not same(last, new)
 
 
 def speed_changed(last: float, new: float) -> bool:
@@ -40,15 +45,12 @@ class Latch:
     def __init__(self, changed: Callable[[float, float], bool]) -> None:
         self.changed = changed
         self.last = math.nan
-        self.published = 0
-        """values published so far"""
 
     def offer(self, value: float) -> bool:
         """Whether ``value`` is to be published (then it is the new last value)."""
         if not self.changed(self.last, value):
             return False
         self.last = value
-        self.published += 1
         return True
 
 
