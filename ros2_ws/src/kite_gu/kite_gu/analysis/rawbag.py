@@ -516,17 +516,29 @@ def read_joints_by_name(
 ) -> tuple[Joints, list[str]]:
     """:func:`read_joints` with the columns ``names``, and the names the messages lack: a bag
     of an earlier layout (other joint names, e.g. before positions were added) is read by name,
-    the columns it does not have NaN."""
-    cur = read_joints(msgs, names)
-    if cur.stamp_ns.size or not msgs:
-        return cur, []
+    the columns it does not have NaN.
+
+    A bag whose every message has the first one's (other) names is read once, by those names:
+    no message can have ``names`` then, so looking for them (each message decoded in full, as
+    a message of another layout) would find none."""
+    if not msgs:
+        return read_joints(msgs, names), []
     try:
         recorded = tuple(decode("sensor_msgs/msg/JointState", msgs[0][1]).name)
     except Exception:  # noqa: BLE001 - a damaged first message: nothing more to read
-        return cur, []
-    old = read_joints(msgs, recorded)
-    if not old.stamp_ns.size or not set(recorded) & set(names):
-        return cur, []
+        recorded = None
+    old = None
+    if recorded is not None and recorded != names and set(recorded) & set(names):
+        old = read_joints(msgs, recorded)
+        if old.skipped or old.stamp_ns.size != len(msgs):
+            old = None  # a mixed bag: look for ``names`` first, as for any other
+    if old is None:
+        cur = read_joints(msgs, names)
+        if cur.stamp_ns.size or recorded is None:
+            return cur, []
+        old = read_joints(msgs, recorded)
+        if not old.stamp_ns.size or not set(recorded) & set(names):
+            return cur, []
     cols = [recorded.index(n) if n in recorded else -1 for n in names]
 
     def remap(a: np.ndarray) -> np.ndarray:
