@@ -9,7 +9,9 @@ file) is made from copies of the reference bag.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import json
 import math
 import re
@@ -72,13 +74,23 @@ def params():
     return load_params(REF / "params.yaml")
 
 
-def _run_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "kite_gu.apps.analyze", *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+def _run_cli(*args: str, process: bool = False) -> subprocess.CompletedProcess:
+    """``analyze ARGS``: in this process (``kite_gu.apps.analyze.main``, its output captured),
+    or with ``process`` as ``python -m kite_gu.apps.analyze`` (the entry point, once)."""
+    if process:
+        return subprocess.run(
+            [sys.executable, "-m", "kite_gu.apps.analyze", *args],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = analyze.main(list(args))
+        except SystemExit as exc:  # argparse
+            code = exc.code
+    return subprocess.CompletedProcess(args, code, out.getvalue(), err.getvalue())
 
 
 def _copy_without(dst: Path, drop: set[str]) -> Path:
@@ -370,7 +382,7 @@ def test_csv_round_trip_with_documented_columns(run, tmp_path):
 # ------------------------------------------------------------------------ command line
 def test_cli_writes_report_figures_and_metrics(run, tmp_path):
     out = tmp_path / "an"
-    proc = _run_cli(str(REF_BAG), "--out", str(out))
+    proc = _run_cli(str(REF_BAG), "--out", str(out), process=True)
     assert proc.returncode == 0, proc.stderr
     assert "cycle" in proc.stdout and "E_out kJ" in proc.stdout
     text = (out / "report.md").read_text()

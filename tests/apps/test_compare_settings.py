@@ -60,7 +60,7 @@ def test_the_three_settings():
         plan.scenario("best", 5.0, 7)
 
 
-def test_a_tiny_comparison_in_process_from_the_command_line(tmp_path):
+def test_a_tiny_comparison_in_process_from_the_command_line(tmp_path, capsys):
     sched = tmp_path / "s.yaml"
     sched.write_text("schedule:\n  wind_speed: [5.0]\n  reel_out_factor: [1.6]\n")
     out = tmp_path / "cmp"
@@ -83,25 +83,32 @@ def test_a_tiny_comparison_in_process_from_the_command_line(tmp_path):
     assert by["optimized"]["energy_j"] != by["defaults"]["energy_j"]
     assert (out / "power_per_wind.png").stat().st_size > 0
     assert "| 5 |" in (out / "compare.md").read_text()
-    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    assert again.returncode == 0 and "[compare] [" not in again.stderr  # nothing flown again
+    # the same again, in this process (the entry point ran above)
+    code, err = _main(capsys, *args)
+    assert code == 0 and "[compare] [" not in err  # nothing flown again
     # the journal's flights are of this plan only: another turbulence, or another schedule's
     # content for the optimized setting, is refused before anything flies
-    other = subprocess.run(cmd + ["--turbulence", "0.2"], capture_output=True, text=True)
-    assert other.returncode == 2, other.stderr[-2000:]
-    assert "flown with another plan (turbulence 0.1 there, 0.2 here)" in other.stderr
+    code, err = _main(capsys, *args, "--turbulence", "0.2")
+    assert code == 2, err[-2000:]
+    assert "flown with another plan (turbulence 0.1 there, 0.2 here)" in err
     sched.write_text("schedule:\n  wind_speed: [5.0]\n  reel_out_factor: [1.7]\n")
-    other = subprocess.run(cmd, capture_output=True, text=True)
-    assert other.returncode == 2 and "optimized at W0 5 seed 9" in other.stderr
-    assert "schedule_sha256" in other.stderr and "[compare] [" not in other.stderr
-    bad = subprocess.run(
-        [sys.executable, "-m", "kite_gu.apps.compare_settings", "--schedule", str(sched)]
-        + ["--winds", "6,5"],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
-    assert bad.returncode == 2 and "increasing" in bad.stderr
+    code, err = _main(capsys, *args)
+    assert code == 2 and "optimized at W0 5 seed 9" in err
+    assert "schedule_sha256" in err and "[compare] [" not in err
+    code, err = _main(capsys, "--schedule", str(sched), "--winds", "6,5")
+    assert code == 2 and "increasing" in err
+
+
+def _main(capsys, *args: str) -> tuple[int, str]:
+    """``kite_gu.apps.compare_settings.main(args)`` in this process: exit code and stderr."""
+    from kite_gu.apps import compare_settings
+
+    capsys.readouterr()
+    try:
+        code = compare_settings.main(list(args))
+    except SystemExit as exc:  # argparse
+        code = exc.code
+    return code, capsys.readouterr().err
 
 
 def test_a_row_cut_in_the_middle_is_flown_again(tmp_path):

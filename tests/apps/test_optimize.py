@@ -220,13 +220,18 @@ def test_a_journal_of_another_search_is_refused(on_cluster):
 
 
 # ---------------------------------------------------------------------------- command line
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "kite_gu.apps.optimize", *args],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+def _refused(capsys, *args: str) -> tuple[int, str]:
+    """``kite_gu.apps.optimize.main(args)`` in this process (a refusal is the parser's or
+    main's, before any flight; the module's ``python -m`` entry is run by the schedule test
+    below): its exit code and what it wrote to stderr."""
+    from kite_gu.apps import optimize
+
+    capsys.readouterr()
+    try:
+        code = optimize.main(list(args))
+    except SystemExit as exc:  # argparse
+        code = exc.code
+    return code, capsys.readouterr().err
 
 
 @pytest.mark.parametrize(
@@ -244,9 +249,9 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
         (("--wind-speed", "5", "--schedule", "4,6"), "not allowed with argument"),
     ],
 )
-def test_bad_options_are_refused_with_exit_2(args, why):
-    p = _cli(*args)
-    assert p.returncode == 2 and why in p.stderr, p.stderr
+def test_bad_options_are_refused_with_exit_2(args, why, capsys):
+    code, err = _refused(capsys, *args)
+    assert code == 2 and why in err, err
 
 
 @pytest.mark.parametrize(
@@ -256,10 +261,10 @@ def test_bad_options_are_refused_with_exit_2(args, why):
         (("--schedule", "4,6"), "holds no schedule.json or w*/journal.jsonl"),
     ],
 )
-def test_an_out_directory_holding_something_else_is_refused(tmp_path: Path, args, why):
+def test_an_out_directory_holding_something_else_is_refused(tmp_path: Path, args, why, capsys):
     (tmp_path / "bag").mkdir()
-    p = _cli(*args, "--out", str(tmp_path))
-    assert p.returncode == 2 and why in p.stderr, p.stderr
+    code, err = _refused(capsys, *args, "--out", str(tmp_path))
+    assert code == 2 and why in err, err
 
 
 def test_a_schedule_of_two_winds_from_the_command_line(tmp_path: Path):
