@@ -28,7 +28,6 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .equilibrium import NoEquilibrium, max_reel_in_speed, steering_for_elevation
 from .ground_view import HIDDEN_SECTIONS, design_plant
 from .params import SystemParams, to_mapping
 
@@ -241,6 +240,11 @@ def reel_in_table(params: SystemParams) -> ReelInTable:
 
 
 def _solve(params: SystemParams, theta: float, lengths: tuple[float, ...]) -> ReelInTable:
+    # here, not at the top: a node that reads a cached table (the controller through
+    # kite_gu.core.control, and every node through the phase vocabulary) does not load the
+    # compiled model
+    from .equilibrium import NoEquilibrium, max_reel_in_speed, steering_for_elevation
+
     vmax_rows, az_rows = [], []
     for w in WIND_GRID:
         plant = design_plant(params, w)

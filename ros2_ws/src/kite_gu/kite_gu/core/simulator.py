@@ -10,7 +10,6 @@ the reason and the last valid truth stays available as :attr:`Simulator.truth`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from operator import itemgetter
 
 import numpy as np
@@ -20,64 +19,8 @@ from .errors import SimulationEnded
 from .params import InitialState, SystemParams
 from .records import builder
 from .sensors import Measurements, SensorSuite
+from .truth import Commands, Truth
 from .wind import WindField
-
-
-@dataclass(frozen=True, slots=True)
-class Commands:
-    """What the ground unit is told to do.
-
-    delta_ref : float
-        steering reference ``delta_ref`` [m]; ``> 0`` shortens the left line and turns the wing
-        counter-clockwise as seen from the GU.
-    motor_torque : float
-        main motor torque reference ``T_m`` [N m]; ``> 0`` pulls the line in (brakes reel-out).
-    """
-
-    delta_ref: float = 0.0
-    motor_torque: float = 0.0
-
-
-@dataclass(frozen=True, slots=True)
-class Truth:
-    """True state and internals of the simulated system at time ``t`` (SI units, radians).
-
-    ``steering_tension`` is the tension of each steering line [N]. ``steering_torques`` are the
-    torques of the (left, right) steering motors [N m], ``> 0`` pulling the line in as
-    ``motor_torque``, after their torque and power limits; ``steering_powers`` [W] are each
-    torque times its drum's speed in the pull-in direction, i.e. the power the motor delivers
-    to its line (``> 0`` reeling in against the tension, ``< 0`` braking a line that pays
-    out).
-    """
-
-    t: float
-    theta: float
-    phi: float
-    r: float
-    theta_dot: float
-    phi_dot: float
-    r_dot: float
-    line_released: float
-    reel_speed: float
-    delta: float
-    delta_dot: float
-    line_force: float
-    motor_torque: float
-    taut: bool
-    position: tuple[float, float, float]
-    velocity: tuple[float, float, float]
-    wind_at_kite: tuple[float, float, float]
-    wind_at_anemometer: tuple[float, float, float]
-    alpha: float
-    c_l: float
-    c_d_eq: float
-    apparent_wind: float
-    psi: float
-    steering_lengths: tuple[float, float]
-    steering_tension: float
-    steering_torques: tuple[float, float]
-    steering_powers: tuple[float, float]
-
 
 _make_truth = builder(Truth)
 _aux_fields = itemgetter(

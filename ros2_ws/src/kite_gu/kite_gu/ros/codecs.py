@@ -26,7 +26,7 @@ from kite_gu.core.control import ControlOutput
 from kite_gu.core.estimator import Estimate
 from kite_gu.core.reeling import ReelingOutput
 from kite_gu.core.sensors import AnemometerSample
-from kite_gu.core.simulator import Truth
+from kite_gu.core.truth import Truth
 
 from . import fastmsg
 from . import interface as itf
