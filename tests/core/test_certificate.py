@@ -27,6 +27,7 @@ Wind at the wing 3-16 m/s, 50/100/150 m of line, two ranges of reel-in speed per
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 import math
@@ -39,7 +40,7 @@ from kite_gu.core import laws
 from kite_gu.core import robust as rb
 from kite_gu.core.control import NominalMasses
 from kite_gu.core.ground_view import ground_view
-from kite_gu.core.params import SystemParams, replace_path
+from kite_gu.core.params import SystemParams, replace_path, to_mapping
 
 W, Z, G = 78.0, 0.7, 9.81
 
@@ -273,14 +274,31 @@ def meas_box(params: SystemParams) -> rb.BoxMeasurement:
     return rb.measure_box(params, OLD_BOX)
 
 
+_CERTIFY = ce.certify
+_CERTIFIED: dict[tuple, dict] = {}
+
+
+def _certify(
+    params: SystemParams, box: rb.OperatingBox | None = None, solver: str | None = None
+) -> dict:
+    """:func:`ce.certify`, solved once per parameters, box and solver in this module (a
+    certificate is a function of them alone; the command line's test asks again for the
+    fixtures' ones): a copy of the first result."""
+    box = rb.OperatingBox() if box is None else box
+    key = (json.dumps(to_mapping(params), sort_keys=True), repr(box), solver)
+    if key not in _CERTIFIED:
+        _CERTIFIED[key] = _CERTIFY(params, box, solver)
+    return copy.deepcopy(_CERTIFIED[key])
+
+
 @pytest.fixture(scope="module")
 def cert(params: SystemParams) -> dict:
-    return ce.certify(params)
+    return _certify(params)
 
 
 @pytest.fixture(scope="module")
 def cert_box(params: SystemParams) -> dict:
-    return ce.certify(params, OLD_BOX)
+    return _certify(params, OLD_BOX)
 
 
 # ------------------------------------------------------------------ the speeds the schedule flies
@@ -477,7 +495,7 @@ def test_certificate_reads_the_flown_gains(params: SystemParams) -> None:
     """Gains come from params.control.retraction: larger scheduled gains (found by the scan)
     are certified over the old box, with the integrator too (5 states)."""
     p = replace_path(params, "control.retraction.scheduled_gains", [2.0, 6.0])
-    c = ce.certify(p, OLD_BOX)
+    c = _certify(p, OLD_BOX)
     assert c["elevation"]["gains"]["kappa"] == [2.0, 6.0] and c["elevation"]["feasible"]
     assert c["certified"]
     mats = rb.scheduled_elevation_vertices(
@@ -521,8 +539,10 @@ def test_two_axis_check_of_the_defaults(cert: dict, cert_box: dict) -> None:
 
 
 @pytest.mark.slow
-def test_cli(tmp_path, capsys) -> None:
+def test_cli(tmp_path, capsys, monkeypatch) -> None:
     from kite_gu.apps import certify as app
+
+    monkeypatch.setattr(ce, "certify", _certify)  # the certificates asked before, not again
 
     assert app.main([]) == 0  # both loops certified over the speeds the schedule flies
     out = capsys.readouterr().out
