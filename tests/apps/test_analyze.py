@@ -19,6 +19,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import bagcopy
 import numpy as np
 import pytest
 
@@ -95,23 +96,7 @@ def _run_cli(*args: str, process: bool = False) -> subprocess.CompletedProcess:
 
 def _copy_without(dst: Path, drop: set[str]) -> Path:
     """A copy of the reference bag without the topics ``drop`` (raw messages, uncompressed)."""
-    from rosbags.highlevel import AnyReader
-    from rosbags.rosbag2 import StoragePlugin, Writer
-
-    writer = Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP)
-    writer.open()
-    with AnyReader([REF_BAG], default_typestore=kbag.jazzy_typestore()) as reader:
-        conns = {}
-        for c in reader.connections:
-            if c.topic not in drop:
-                conns[c.id] = writer.add_connection(
-                    c.topic, c.msgtype, typestore=kbag.jazzy_typestore()
-                )
-        keep = [c for c in reader.connections if c.id in conns]
-        for c, t, raw in reader.messages(connections=keep):
-            writer.write(conns[c.id], t, raw)
-    writer.close()
-    return dst
+    return bagcopy.copy_bag(REF_BAG, dst, drop=drop)
 
 
 def _lines(fig, prefix: str) -> dict:

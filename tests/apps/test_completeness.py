@@ -8,9 +8,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import bagcopy
 import pytest
 
-from kite_gu import bag as kbag
 from kite_gu.analysis import completeness
 from kite_gu.ros import interface as itf
 from kite_gu.ros import latched
@@ -52,24 +52,7 @@ def test_a_latch_publishes_what_its_rule_says():
 def _copy(dst: Path, edit) -> Path:
     """A copy of the reference bag whose messages are ``edit(topic, k, raw)`` (``k``: the
     message's index on its topic; a list of raw messages to write in its place)."""
-    from rosbags.highlevel import AnyReader
-    from rosbags.rosbag2 import StoragePlugin, Writer
-
-    writer = Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP)
-    writer.open()
-    with AnyReader([REF_BAG], default_typestore=kbag.jazzy_typestore()) as reader:
-        conns = {
-            c.id: writer.add_connection(c.topic, c.msgtype, typestore=kbag.jazzy_typestore())
-            for c in reader.connections
-        }
-        seen: dict[str, int] = {}
-        for c, t, raw in reader.messages():
-            k = seen.get(c.topic, 0)
-            seen[c.topic] = k + 1
-            for data in edit(c.topic, k, bytes(raw)):
-                writer.write(conns[c.id], t, data)
-    writer.close()
-    return dst
+    return bagcopy.copy_bag(REF_BAG, dst, edit)
 
 
 @pytest.fixture(scope="module")
