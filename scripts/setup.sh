@@ -6,7 +6,10 @@
 #   3. pip install -r requirements.txt, only when the file changed since the last install;
 #   4. colcon build --symlink-install in ros2_ws/, only when the package metadata changed
 #      (or ros2_ws/install is missing);
-#   5. write <repo>/env.sh (source it to get the venv + the ROS workspace).
+#   5. write <repo>/env.sh (source it to get the venv + the ROS workspace);
+#   6. compile the plant's numba kernels into their cache (python -m kite_gu.core.warm), only
+#      when their sources or the requirements changed: else every process of a fresh clone's
+#      first minute (the test workers, their nodes) compiles its own copy, about 15 s of CPU.
 # A run with nothing to do takes well under a second. Progress goes to stderr; pip and colcon
 # output goes to $KITE_VENV/kite-setup.log and is printed when a step fails.
 set -euo pipefail
@@ -189,4 +192,21 @@ EOF
 if [[ "$(cat "$REPO/env.sh" 2>/dev/null || true)" != "$env_text" ]]; then
   printf '%s\n' "$env_text" >"$REPO/env.sh"
   say "wrote env.sh (source it to use the venv and the workspace)"
+fi
+
+# --- 6. the numba kernels' cache (beside their sources, or $NUMBA_CACHE_DIR) -----------------
+WARM_STAMP="$WS/install/.kite-warm.sha256"
+KERNELS="$WS/src/kite_gu/kite_gu/core"
+w_hash="$(
+  {
+    printf 'req=%s numba_cache=%s\n' "$req_hash" "${NUMBA_CACHE_DIR:-}"
+    sha256sum "$KERNELS/model.py" "$KERNELS/frames.py"
+  } | sha256sum | cut -d' ' -f1
+)"
+if [[ "$(cat "$WARM_STAMP" 2>/dev/null || true)" != "$w_hash" ]]; then
+  say "compiling the plant's numba kernels into their cache (about 20 s, once)"
+  rm -f "$WARM_STAMP"
+  # shellcheck disable=SC2016
+  run_logged "numba kernels" bash -c '. "$1/env.sh" && python -m kite_gu.core.warm' _ "$REPO"
+  printf '%s\n' "$w_hash" >"$WARM_STAMP"
 fi
