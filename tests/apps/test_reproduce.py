@@ -64,6 +64,37 @@ def test_jobs_must_be_positive(tmp_path):
     assert exc.value.code == 2
 
 
+def test_tasks_of_equal_parameters_are_flown_once():
+    """The quick plan's one-cycle scenarios are its sweeps' points at the default wind (and
+    c x 1 the velocity-angle one): flown once, the series kept where a task wants it; the full
+    plan's c x 1 is its default-wind velocity-angle point. Each flight is a function of its
+    parameters (a seeded run), so the results are those of flying each."""
+    from kite_gu.apps.reproduce import runs
+    from kite_gu.apps.reproduce.plan import FULL, QUICK, make_tasks
+
+    tasks = make_tasks(QUICK)
+    flown, same = runs.distinct_flights(tasks)
+    by_key = {t.key: t for t in tasks}
+    assert {k: sorted(t.key for t in ts) for k, ts in same.items()} == {
+        ("scenario", "elevation"): [("wind", "elevation", 5.0)],
+        ("scenario", "velocity_angle"): [("c_scale", 1.0), ("wind", "velocity_angle", 5.0)],
+        ("scenario", "velocity_angle_paper"): [("wind", "velocity_angle_paper", 5.0)],
+    }
+    assert len(flown) == len(tasks) - 4 and len({t.key for t in flown}) == len(flown)
+    assert all(by_key[k].keep_series for k in same if k[1] in reproduce.CONTROLLERS)
+    # a task keeping the series that comes after its twin is the one flown
+    late = [by_key[("wind", "elevation", 5.0)], by_key[("scenario", "elevation")]]
+    flown, same = runs.distinct_flights(late)
+    assert [t.key for t in flown] == [("scenario", "elevation")]
+    assert [t.key for t in same[("scenario", "elevation")]] == [("wind", "elevation", 5.0)]
+    res = runs._shared({"series": {}, "wall": 3.0, "cycles": []}, late[0], late[1])
+    assert res == {"wall": 0.0, "cycles": []}
+    _, same = runs.distinct_flights(make_tasks(FULL))
+    assert {k: [t.key for t in ts] for k, ts in same.items()} == {
+        ("wind", "velocity_angle", 5.0): [("c_scale", 1.0)]
+    }
+
+
 def _read_csv(path):
     with path.open() as fh:
         return list(csv.DictReader(fh))

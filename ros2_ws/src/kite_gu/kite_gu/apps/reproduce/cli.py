@@ -17,7 +17,7 @@ from .graph_runs import fly_graph, graph_claims
 from .outputs import format_claims, write_outputs
 from .paper import CLAIM_IDS, CONTROLLERS, TURBULENCE_INTENSITY
 from .plan import FULL, QUICK, make_tasks
-from .runs import run_tasks
+from .runs import distinct_flights, run_tasks
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -88,6 +88,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         "turbulence_intensity": TURBULENCE_INTENSITY,
         "files": files,
         "runs": len(tasks),
+        # tasks of equal parameters flown once (runs.distinct_flights): task -> the one flown
+        "same_flight": {
+            " ".join(map(str, t.key)): " ".join(map(str, k))
+            for k, ts in distinct_flights(tasks)[1].items()
+            for t in ts
+        },
         "jobs": args.jobs,
         "wall_time_s": time.perf_counter() - t0,
         "run_wall_time_s": {" ".join(map(str, k)): r["wall"] for k, r in results.items()},

@@ -147,12 +147,56 @@ def run_tasks(
     from kite_gu.analysis.progress import Progress, run_parallel
 
     results: dict[tuple, dict] = {}
+    flown, same = distinct_flights(tasks)
     bar = Progress(sum(t.cost for t in tasks), len(tasks), prefix="[reproduce] ")
 
     def progress(task: Task, res: dict) -> None:
-        results[task.key] = res
         status = "ERROR" if "error" in res else res.get("ended", "ok")
-        bar.advance(task.cost, f"{task.label()}: {status}, {res['wall']:.1f} s")
+        for t in (task, *same.get(task.key, ())):
+            results[t.key] = res if t is task else _shared(res, t, task)
+            msg = f"{res['wall']:.1f} s" if t is task else f"the flight of {task.label()}"
+            bar.advance(t.cost, f"{t.label()}: {status}, {msg}")
 
-    run_parallel(execute, tasks, jobs, lambda i, res: progress(tasks[i], res), bar, scheduler)
+    run_parallel(execute, flown, jobs, lambda i, res: progress(flown[i], res), bar, scheduler)
     return results
+
+
+def distinct_flights(tasks: list[Task]) -> tuple[list[Task], dict[tuple, list[Task]]]:
+    """The tasks to execute, and per executed key the tasks that are the same flight: a
+    closed-loop run is a function of its parameters alone (the seed among them), so tasks
+    whose overrides give equal parameters (the quick plan's one-cycle scenarios and its
+    sweeps' points at the default wind, ``c x 1``) are flown once, with the series if any of
+    them keeps it."""
+    import json
+
+    from kite_gu.core.params import to_mapping
+
+    first: dict[str, int] = {}
+    flown: list[Task] = []
+    same: dict[tuple, list[Task]] = {}
+    for t in tasks:
+        if t.key[0] in ("vmax", "certificate"):
+            flown.append(t)
+            continue
+        ident = json.dumps(to_mapping(build_params(t.overrides, t.base)), sort_keys=True)
+        if ident not in first:
+            first[ident] = len(flown)
+            flown.append(t)
+            continue
+        i = first[ident]
+        if t.keep_series and not flown[i].keep_series:
+            same[t.key] = [flown[i], *same.pop(flown[i].key, [])]
+            flown[i] = t
+        else:
+            same.setdefault(flown[i].key, []).append(t)
+    return flown, same
+
+
+def _shared(res: dict, task: Task, flown: Task) -> dict:
+    """``res`` of the flight ``flown`` as the result of ``task`` (the same parameters): wall
+    time 0 (it ran nothing; ``run_info.json`` names the flight), no series unless it keeps
+    one."""
+    out = dict(res, wall=0.0)
+    if not task.keep_series:
+        out.pop("series", None)
+    return out
