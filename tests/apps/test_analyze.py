@@ -9,9 +9,7 @@ file) is made from copies of the reference bag.
 
 from __future__ import annotations
 
-import contextlib
 import csv
-import io
 import json
 import math
 import re
@@ -22,6 +20,7 @@ from pathlib import Path
 import bagcopy
 import numpy as np
 import pytest
+from mainrun import run_main
 
 from kite_gu import bag as kbag
 from kite_gu.analysis import figures, rawbag, report
@@ -85,13 +84,7 @@ def _run_cli(*args: str, process: bool = False) -> subprocess.CompletedProcess:
             text=True,
             timeout=300,
         )
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = analyze.main(list(args))
-        except SystemExit as exc:  # argparse
-            code = exc.code
-    return subprocess.CompletedProcess(args, code, out.getvalue(), err.getvalue())
+    return run_main(analyze.main, args)
 
 
 def _copy_without(dst: Path, drop: set[str]) -> Path:

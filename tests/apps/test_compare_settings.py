@@ -11,7 +11,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from mainrun import run_main
 
+from kite_gu.apps import compare_settings
 from kite_gu.core.metrics import CycleMetrics
 from kite_gu.optimize import compare
 
@@ -60,7 +62,7 @@ def test_the_three_settings():
         plan.scenario("best", 5.0, 7)
 
 
-def test_a_tiny_comparison_in_process_from_the_command_line(tmp_path, capsys):
+def test_a_tiny_comparison_in_process_from_the_command_line(tmp_path):
     sched = tmp_path / "s.yaml"
     sched.write_text("schedule:\n  wind_speed: [5.0]\n  reel_out_factor: [1.6]\n")
     out = tmp_path / "cmp"
@@ -84,31 +86,19 @@ def test_a_tiny_comparison_in_process_from_the_command_line(tmp_path, capsys):
     assert (out / "power_per_wind.png").stat().st_size > 0
     assert "| 5 |" in (out / "compare.md").read_text()
     # the same again, in this process (the entry point ran above)
-    code, err = _main(capsys, *args)
-    assert code == 0 and "[compare] [" not in err  # nothing flown again
+    again = run_main(compare_settings.main, args)
+    assert again.returncode == 0 and "[compare] [" not in again.stderr  # nothing flown again
     # the journal's flights are of this plan only: another turbulence, or another schedule's
     # content for the optimized setting, is refused before anything flies
-    code, err = _main(capsys, *args, "--turbulence", "0.2")
-    assert code == 2, err[-2000:]
-    assert "flown with another plan (turbulence 0.1 there, 0.2 here)" in err
+    other = run_main(compare_settings.main, [*args, "--turbulence", "0.2"])
+    assert other.returncode == 2, other.stderr[-2000:]
+    assert "flown with another plan (turbulence 0.1 there, 0.2 here)" in other.stderr
     sched.write_text("schedule:\n  wind_speed: [5.0]\n  reel_out_factor: [1.7]\n")
-    code, err = _main(capsys, *args)
-    assert code == 2 and "optimized at W0 5 seed 9" in err
-    assert "schedule_sha256" in err and "[compare] [" not in err
-    code, err = _main(capsys, "--schedule", str(sched), "--winds", "6,5")
-    assert code == 2 and "increasing" in err
-
-
-def _main(capsys, *args: str) -> tuple[int, str]:
-    """``kite_gu.apps.compare_settings.main(args)`` in this process: exit code and stderr."""
-    from kite_gu.apps import compare_settings
-
-    capsys.readouterr()
-    try:
-        code = compare_settings.main(list(args))
-    except SystemExit as exc:  # argparse
-        code = exc.code
-    return code, capsys.readouterr().err
+    other = run_main(compare_settings.main, args)
+    assert other.returncode == 2 and "optimized at W0 5 seed 9" in other.stderr
+    assert "schedule_sha256" in other.stderr and "[compare] [" not in other.stderr
+    bad = run_main(compare_settings.main, ["--schedule", str(sched), "--winds", "6,5"])
+    assert bad.returncode == 2 and "increasing" in bad.stderr
 
 
 def test_a_row_cut_in_the_middle_is_flown_again(tmp_path):

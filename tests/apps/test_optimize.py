@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mainrun import run_main
 
 from kite_gu import scenario
 from kite_gu.core.errors import ConfigError
@@ -220,18 +221,13 @@ def test_a_journal_of_another_search_is_refused(on_cluster):
 
 
 # ---------------------------------------------------------------------------- command line
-def _refused(capsys, *args: str) -> tuple[int, str]:
+def _refused(*args: str) -> subprocess.CompletedProcess:
     """``kite_gu.apps.optimize.main(args)`` in this process (a refusal is the parser's or
     main's, before any flight; the module's ``python -m`` entry is run by the schedule test
-    below): its exit code and what it wrote to stderr."""
+    below)."""
     from kite_gu.apps import optimize
 
-    capsys.readouterr()
-    try:
-        code = optimize.main(list(args))
-    except SystemExit as exc:  # argparse
-        code = exc.code
-    return code, capsys.readouterr().err
+    return run_main(optimize.main, args)
 
 
 @pytest.mark.parametrize(
@@ -249,9 +245,9 @@ def _refused(capsys, *args: str) -> tuple[int, str]:
         (("--wind-speed", "5", "--schedule", "4,6"), "not allowed with argument"),
     ],
 )
-def test_bad_options_are_refused_with_exit_2(args, why, capsys):
-    code, err = _refused(capsys, *args)
-    assert code == 2 and why in err, err
+def test_bad_options_are_refused_with_exit_2(args, why):
+    p = _refused(*args)
+    assert p.returncode == 2 and why in p.stderr, p.stderr
 
 
 @pytest.mark.parametrize(
@@ -261,10 +257,10 @@ def test_bad_options_are_refused_with_exit_2(args, why, capsys):
         (("--schedule", "4,6"), "holds no schedule.json or w*/journal.jsonl"),
     ],
 )
-def test_an_out_directory_holding_something_else_is_refused(tmp_path: Path, args, why, capsys):
+def test_an_out_directory_holding_something_else_is_refused(tmp_path: Path, args, why):
     (tmp_path / "bag").mkdir()
-    code, err = _refused(capsys, *args, "--out", str(tmp_path))
-    assert code == 2 and why in err, err
+    p = _refused(*args, "--out", str(tmp_path))
+    assert p.returncode == 2 and why in p.stderr, p.stderr
 
 
 def test_a_schedule_of_two_winds_from_the_command_line(tmp_path: Path):

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from mainrun import run_main
 
 from kite_gu import scenario
 from kite_gu.apps import bag_metrics, cycles, reproduce, run_params
@@ -158,17 +159,14 @@ def test_bad_values_are_refused_naming_the_option(kwargs, needle):
     ],
 )
 @pytest.mark.parametrize("tool", ["cycles", "full_cycle"])
-def test_bad_options_exit_2_naming_the_option(tool, argv, needle, tmp_path, capsys):
+def test_bad_options_exit_2_naming_the_option(tool, argv, needle, tmp_path):
     if tool == "cycles":
         main, argv = cycles.main, [*argv, "--out", str(tmp_path / "c"), "--duration", "1"]
     else:
         main, argv = full_cycle.main, [*argv, "--out", str(tmp_path / "g")]
-    try:
-        code = main(argv)
-    except SystemExit as exc:  # argparse
-        code = exc.code
-    assert code == 2
-    assert needle in capsys.readouterr().err
+    p = run_main(main, argv)
+    assert p.returncode == 2
+    assert needle in p.stderr
     assert not (tmp_path / "g").exists()  # nothing written
 
 
