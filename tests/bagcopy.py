@@ -32,7 +32,8 @@ def copy_bag(src: Path, dst: Path, edit: Edit | None = None, drop: Iterable[str]
     ``edit`` leaves without messages keeps its connection."""
     from rosbags.rosbag2 import StoragePlugin, Writer
 
-    keep = [t for t in _topics(src) if t not in set(drop)]
+    dropped = set(drop)
+    keep = [t for t in _topics(src) if t not in dropped]
     raw = rawbag.read_raw(src, lambda have: set(keep) & have, keep, allow_truncated=False)
     store = kbag.jazzy_typestore()
     writer = Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP)

@@ -526,19 +526,26 @@ def read_joints_by_name(
     try:
         recorded = tuple(decode("sensor_msgs/msg/JointState", msgs[0][1]).name)
     except Exception:  # noqa: BLE001 - a damaged first message: nothing more to read
-        recorded = None
+        return read_joints(msgs, names), []
+    shared = set(recorded) & set(names)
     old = None
-    if recorded is not None and recorded != names and set(recorded) & set(names):
+    if recorded != names and shared:
         old = read_joints(msgs, recorded)
-        if old.skipped or old.stamp_ns.size != len(msgs):
-            old = None  # a mixed bag: look for ``names`` first, as for any other
-    if old is None:
-        cur = read_joints(msgs, names)
-        if cur.stamp_ns.size or recorded is None:
-            return cur, []
-        old = read_joints(msgs, recorded)
-        if not old.stamp_ns.size or not set(recorded) & set(names):
-            return cur, []
+        if not old.skipped and old.stamp_ns.size == len(msgs):
+            return _by_name(old, recorded, names)
+    # a mixed bag (or the current layout): look for ``names`` first, as for any other
+    cur = read_joints(msgs, names)
+    if cur.stamp_ns.size or not shared:
+        return cur, []
+    old = read_joints(msgs, recorded) if old is None else old
+    return _by_name(old, recorded, names) if old.stamp_ns.size else (cur, [])
+
+
+def _by_name(
+    old: Joints, recorded: tuple[str, ...], names: tuple[str, ...]
+) -> tuple[Joints, list[str]]:
+    """``old`` (read with the joint names ``recorded``) with the columns ``names``, NaN where
+    it has none, and the names it lacks."""
     cols = [recorded.index(n) if n in recorded else -1 for n in names]
 
     def remap(a: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ from .graph_runs import fly_graph, graph_claims
 from .outputs import format_claims, write_outputs
 from .paper import CLAIM_IDS, CONTROLLERS, TURBULENCE_INTENSITY
 from .plan import FULL, QUICK, make_tasks
-from .runs import distinct_flights, run_tasks
+from .runs import run_tasks
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -67,7 +67,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     tasks = make_tasks(plan)
     log(f"{'quick' if args.quick else 'full'} mode: {len(tasks)} runs on {args.jobs} processes")
-    results = run_tasks(tasks, args.jobs, log, args.scheduler)
+    results, same_flight = run_tasks(tasks, args.jobs, log, args.scheduler)
     errors = {k: r["error"] for k, r in results.items() if "error" in r}
     if errors:
         for k, e in errors.items():
@@ -90,9 +90,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "runs": len(tasks),
         # tasks of equal parameters flown once (runs.distinct_flights): task -> the one flown
         "same_flight": {
-            " ".join(map(str, t.key)): " ".join(map(str, k))
-            for k, ts in distinct_flights(tasks)[1].items()
-            for t in ts
+            " ".join(map(str, k)): " ".join(map(str, f)) for k, f in same_flight.items()
         },
         "jobs": args.jobs,
         "wall_time_s": time.perf_counter() - t0,

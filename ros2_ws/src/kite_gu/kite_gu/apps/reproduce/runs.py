@@ -140,10 +140,12 @@ def execute(task: Task) -> dict:
 
 def run_tasks(
     tasks: list[Task], jobs: int, log: Callable[[str], None], scheduler: str | None = None
-) -> dict[tuple, dict]:
+) -> tuple[dict[tuple, dict], dict[tuple, tuple]]:
     """Execute ``tasks`` on ``jobs`` processes (in this process if 1), with a progress bar on
     stderr (:class:`kite_gu.analysis.progress.Progress`; the estimate of the time left weighs
-    each task by its expected simulated time ``Task.cost``). ``log`` is kept for messages."""
+    each task by its expected simulated time ``Task.cost``). ``log`` is kept for messages.
+    Returns the result of each task's key, and the keys of the tasks that were the same flight
+    as another (:func:`distinct_flights`) with the key of the one flown."""
     from kite_gu.analysis.progress import Progress, run_parallel
 
     results: dict[tuple, dict] = {}
@@ -158,7 +160,7 @@ def run_tasks(
             bar.advance(t.cost, f"{t.label()}: {status}, {msg}")
 
     run_parallel(execute, flown, jobs, lambda i, res: progress(flown[i], res), bar, scheduler)
-    return results
+    return results, {t.key: k for k, ts in same.items() for t in ts}
 
 
 def distinct_flights(tasks: list[Task]) -> tuple[list[Task], dict[tuple, list[Task]]]:
