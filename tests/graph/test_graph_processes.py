@@ -230,6 +230,33 @@ def test_sim_node_waits_for_every_clock_subscription(tmp_path):
     assert clocks(viz=True) == 3  # viz_node runs on the wall clock
 
 
+def test_a_monitor_made_before_the_graph_connects_subscribes_only_when_asked():
+    """full_cycle starts sim_node with the other nodes and makes the monitor at once, but its
+    subscriptions only once the graph is connected: sim_node, which waits for the monitor's
+    /clock subscription, takes no step before. run() subscribes if nobody did; once only."""
+    from rosutil import isolation
+
+    from kite_gu.graph.monitor import Monitor
+
+    with isolation(), Monitor(1, subscribe=False) as mon:
+        node = mon.node
+
+        def clock_subs(want: int) -> int:
+            end = time.monotonic() + 5.0
+            while (n := node.count_subscribers("/clock")) != want and time.monotonic() < end:
+                time.sleep(0.02)
+            return n
+
+        assert list(node.subscriptions) == []
+        assert clock_subs(0) == 0
+        mon.subscribe()
+        topics = sorted(s.topic_name for s in node.subscriptions)
+        assert topics == ["/controller/phase", "/diagnostics"]
+        assert clock_subs(1) == 1
+        mon.subscribe()  # a second call (run() makes one) adds nothing
+        assert sorted(s.topic_name for s in node.subscriptions) == topics
+
+
 def test_the_container_runs_its_nodes_with_their_own_lockstep_arguments():
     """--compose passes one argument set to all its nodes: the one each gets on its own."""
     from kite_gu.graph import topology

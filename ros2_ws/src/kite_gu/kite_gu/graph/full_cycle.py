@@ -6,11 +6,13 @@
 
 The steps, in order: options (:func:`parser`, :func:`resolve`), the run's directory with
 ``params.yaml``; the recorder, then the estimator, controller and reeling nodes (or one
-container of the three); wait until the graph is connected (:mod:`kite_gu.graph.topology`,
-both sides of discovery); sim_node, which waits for its subscribers and the command
-publishers before its first step; the :class:`~kite_gu.graph.monitor.Monitor` until the cycles
-are done (carrying out the process faults on the processes); every node stopped at once, then
-the recorder; the bag's metrics. :func:`run` is the same job for Python callers (the paper
+container of the three) and sim_node, all starting together; wait until the graph is
+connected (:mod:`kite_gu.graph.topology`, both sides of discovery); the
+:class:`~kite_gu.graph.monitor.Monitor` until the cycles are done (carrying out the process
+faults on the processes); every node stopped at once, then the recorder; the bag's metrics.
+sim_node takes its first step only once its subscribers, the command publishers and every
+``/clock`` subscription are there, the monitor's among them (:func:`sim_node_args`): not
+before the graph is connected. :func:`run` is the same job for Python callers (the paper
 reproduction, the soak run, the tests), with a progress callback instead of parsing output.
 """
 
@@ -329,11 +331,13 @@ def sim_node_args(out: Path, started: list[str]) -> list[str]:
     publishers and for the subscribers of its streams (estimator, reeling, recorder) before
     the first step, so nothing is lost at the start (without the recorder: nothing to wait for
     beyond its inputs' subscribers), and for every ``/clock`` subscription: the monitor's
-    (made before sim_node starts, so a process fault at t is carried out at t even in a run
-    of a few wall seconds) and the started nodes' (:func:`topology.clock_subscribers`: the
-    recorder's too, which it makes only once sim_node is up; counting two of three let a
-    short run start before the monitor had discovered it: in a suite run the kill planned
-    at t = 10 s came at 13 s, docs/interfaces.md): :func:`topology.sim_startup_args`."""
+    (made before sim_node's first step, so a process fault at t is carried out at t even in
+    a run of a few wall seconds; and made only once the graph is connected, so sim_node,
+    started with the other nodes, cannot step before) and the started nodes'
+    (:func:`topology.clock_subscribers`: the recorder's too, which it makes only once sim_node
+    is up; counting two of three let a short run start before the monitor had discovered it:
+    in a suite run the kill planned at t = 10 s came at 13 s, docs/interfaces.md):
+    :func:`topology.sim_startup_args`."""
     return ["-p", f"config:={out / 'params.yaml'}", *topology.sim_startup_args(started, 1)]
 
 
@@ -376,20 +380,12 @@ def run(
         nodes = start_nodes(
             g, out, opts, realtime=p.sim.mode == "realtime", schedule=sc.schedule is not None
         )
-        try:
-            with Observer("full_cycle_observer") as obs:
-                obs.wait_connected(nodes, opts.connect_timeout, namespace=opts.namespace)
-        except NotConnected as exc:
-            g.close()
-            say(f"the nodes did not come up ({exc}); see {out / 'logs'}/")
-            return Result(out, 6, None, 0.0, g.exited())
-        if opts.foxglove_port is not None:
-            say(
-                f"Foxglove: connect to ws://127.0.0.1:{opts.foxglove_port} (the bridge's log "
-                "names the port when 0 was asked), layout share/kite_gu/config/"
-                "foxglove_layout.json"
-            )
-        sim_args = sim_node_args(out, nodes)
+        # sim_node with them: its start-up (the plant's kernels) overlaps theirs; it takes no
+        # step before the monitor's /clock subscription, made once the graph is connected
+        # (sim_node_args), and the monitor's node is made now, so its participant is
+        # discovered meanwhile
+        g.start_node("sim_node", sim_node_args(out, nodes), prefix=opts.control_prefix())
+        t0 = time.monotonic()
         faults = ProcessFaults(list(sc.process_faults), g) if sc.process_faults else None
         tick = (lambda: on_tick(g)) if on_tick else None
         with Monitor(
@@ -399,9 +395,22 @@ def run(
             on_tick=tick,
             say=own,
             namespace=opts.namespace,
+            subscribe=False,
         ) as mon:
-            g.start_node("sim_node", sim_args, prefix=opts.control_prefix())
-            t0 = time.monotonic()
+            try:
+                with Observer("full_cycle_observer") as obs:
+                    obs.wait_connected(nodes, opts.connect_timeout, namespace=opts.namespace)
+            except NotConnected as exc:
+                g.close()
+                say(f"the nodes did not come up ({exc}); see {out / 'logs'}/")
+                return Result(out, 6, None, 0.0, g.exited())
+            if opts.foxglove_port is not None:
+                say(
+                    f"Foxglove: connect to ws://127.0.0.1:{opts.foxglove_port} (the bridge's "
+                    "log names the port when 0 was asked), layout share/kite_gu/config/"
+                    "foxglove_layout.json"
+                )
+            mon.subscribe()
             code = mon.run(max_sim_time=opts.max_sim_time or 1e9)
             sim_t = mon.progress.sim_t
         wall = time.monotonic() - t0

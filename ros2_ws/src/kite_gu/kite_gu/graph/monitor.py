@@ -125,21 +125,21 @@ class Monitor:
         on_tick: Callable[[], None] | None = None,
         say: Callable[[str], None] | None = None,
         namespace: str = "/",
+        subscribe: bool = True,
     ):
+        """With ``subscribe=False`` the node is made but subscribes nothing until
+        :meth:`subscribe`: a launcher makes it while the graph connects (its participant is
+        discovered meanwhile) and subscribes once the graph is connected, since sim_node takes
+        no step before this ``/clock`` subscription is there."""
         import rclpy
-        from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
-        from sensor_msgs.msg import JointState
-        from std_msgs.msg import String
-
-        from kite_gu.ros.polled import PolledClock
 
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node("monitor", context=self.context)
-        # /clock is read by polling (_poll_clock), never dispatched by the executor
-        self._polled_clock = PolledClock(self.node, itf.qualified(itf.CLOCK, namespace))
+        self.namespace = namespace
+        self._polled_clock = None
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.faults = faults
@@ -153,15 +153,28 @@ class Monitor:
         self.done = False
         self.done_at = (0.0, 0.0)  # sim and wall time of "done"
         self.resume: dict = {}  # the controller's phase, cycle and side (for a restart)
-        n = self.node
         self.sim_status = itf.status_name("sim_node", namespace)
-        n.create_subscription(
-            String, itf.qualified(itf.PHASE, namespace), self._on_phase, itf.LATCHED_QOS
-        )
+        if subscribe:
+            self.subscribe()
+
+    def subscribe(self) -> None:
+        """The monitor's subscriptions (once; see ``subscribe`` of the constructor)."""
+        from diagnostic_msgs.msg import DiagnosticArray
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import String
+
+        from kite_gu.ros.polled import PolledClock
+
+        if self._polled_clock is not None:
+            return
+        n, ns, faults = self.node, self.namespace, self.faults
+        # /clock is read by polling (_poll_clock), never dispatched by the executor
+        self._polled_clock = PolledClock(n, itf.qualified(itf.CLOCK, ns))
+        n.create_subscription(String, itf.qualified(itf.PHASE, ns), self._on_phase, itf.LATCHED_QOS)
         n.create_subscription(DiagnosticArray, itf.DIAGNOSTICS, self._on_diag, 50)
         if faults is not None and any(f.node == "controller_node" for f in faults.todo):
             n.create_subscription(
-                JointState, itf.qualified(itf.CONTROLLER_STATE, namespace), self._on_state, 10
+                JointState, itf.qualified(itf.CONTROLLER_STATE, ns), self._on_state, 10
             )
 
     def _on_state(self, msg) -> None:
@@ -216,6 +229,7 @@ class Monitor:
         startup_timeout: float = 60.0,
     ) -> int:
         """Spin until the run ends; the exit code of the module docstring."""
+        self.subscribe()
         self.wall0 = time.monotonic()
         while True:
             due = self.faults is not None and bool(self.faults.todo or self.faults.later)
@@ -248,7 +262,8 @@ class Monitor:
     def close(self) -> None:
         self.executor.remove_node(self.node)
         self.executor.shutdown()
-        self._polled_clock.destroy()
+        if self._polled_clock is not None:
+            self._polled_clock.destroy()
         self.node.destroy_node()
         self.context.try_shutdown()
 
