@@ -5,7 +5,7 @@
 #                              pytest-xdist workers (each with its own ROS domains,
 #                              tests/rosutil.py), then the graph flights one after another (each
 #                              keeps both cores busy: in parallel they only take turns)
-#   scripts/test.sh --quick    lint and the first of the two: the edit loop, 3.5 to 5 minutes
+#   scripts/test.sh --quick    lint and the first of the two: the edit loop, 3.5 to 5.5 minutes
 #                              on 2 cores (the machine's speed varies)
 # Other arguments go to pytest, e.g. `scripts/test.sh -m "not slow" -k core`.
 set -euo pipefail

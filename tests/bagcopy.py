@@ -34,7 +34,8 @@ def copy_bag(src: Path, dst: Path, edit: Edit | None = None, drop: Iterable[str]
 
     dropped = set(drop)
     keep = [t for t in _topics(src) if t not in dropped]
-    raw = rawbag.read_raw(src, lambda have: set(keep) & have, keep, allow_truncated=False)
+    kept = set(keep)
+    raw = rawbag.read_raw(src, lambda have: kept & have, keep, allow_truncated=False)
     store = kbag.jazzy_typestore()
     writer = Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP)
     writer.open()

@@ -410,7 +410,7 @@ def run(
                     "log names the port when 0 was asked), layout share/kite_gu/config/"
                     "foxglove_layout.json"
                 )
-            mon.subscribe()
+            # run() makes the monitor's subscriptions: now, with the graph connected
             code = mon.run(max_sim_time=opts.max_sim_time or 1e9)
             sim_t = mon.progress.sim_t
         wall = time.monotonic() - t0
