@@ -254,6 +254,22 @@ async def foxglove_subscribe(port: int, topic: str, timeout: float = 30.0):
                     return info, channels, ch, bytes(frame[13:])
 
 
+async def foxglove_advertised(port: int, topics: set[str], timeout: float = 30.0) -> dict:
+    """A client of the Foxglove WebSocket protocol on 127.0.0.1:``port``: connect and wait until
+    every one of ``topics`` is advertised (the bridge polls the graph, so a topic appears once
+    the bridge has discovered its publisher); every advertised channel by id."""
+    import websockets
+
+    async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS) as ws:
+        channels: dict[int, dict] = {}
+        async with asyncio.timeout(timeout):
+            while not topics <= {c["topic"] for c in channels.values()}:
+                frame = await ws.recv()
+                if isinstance(frame, str) and (msg := json.loads(frame))["op"] == "advertise":
+                    channels.update({c["id"]: c for c in msg["channels"]})
+        return channels
+
+
 class Recording:
     """A Graph for full_cycle.start_nodes that starts nothing and notes each node's prefix."""
 

@@ -175,7 +175,7 @@ def test_realtime_foxglove_serves_the_flying_graph(tmp_path):
     import asyncio
 
     from rclpy.serialization import deserialize_message
-    from rosutil import bridge_port, foxglove_subscribe
+    from rosutil import bridge_port, foxglove_advertised, foxglove_subscribe
     from sensor_msgs.msg import JointState
     from visualization_msgs.msg import MarkerArray
 
@@ -191,7 +191,7 @@ def test_realtime_foxglove_serves_the_flying_graph(tmp_path):
     log = out / "logs" / "foxglove_bridge.log"
     try:
         port = bridge_port(lambda: log.read_text() if log.exists() else "", timeout=120.0)
-        _, channels, ch, data = asyncio.run(foxglove_subscribe(port, itf.LINE_ANGLES, 60.0))
+        _, _, ch, data = asyncio.run(foxglove_subscribe(port, itf.LINE_ANGLES, 60.0))
         assert ch["schemaName"] == "sensor_msgs/msg/JointState" and ch["encoding"] == "cdr"
         angles = deserialize_message(data, JointState)
         assert tuple(angles.name) == itf.LINE_ANGLE_NAMES
@@ -201,7 +201,11 @@ def test_realtime_foxglove_serves_the_flying_graph(tmp_path):
         arr = deserialize_message(data, MarkerArray)
         tether = next(m for m in arr.markers if m.ns == "tether")
         assert tether.header.frame_id == "gu" and tether.points[-1].z > 0.0
-        assert {c["topic"] for c in channels.values()} >= {itf.ESTIMATE, itf.CONTROLLER_STATE}
+        # the ground unit's own topics too, once the bridge has discovered them (it polls the
+        # graph; sim_node starts with the other nodes, so its samples can come first)
+        control = {itf.ESTIMATE, itf.CONTROLLER_STATE}
+        channels = asyncio.run(foxglove_advertised(port, control, 60.0))
+        assert {c["topic"] for c in channels.values()} >= control
     finally:
         text, _ = proc.communicate(timeout=300)
     assert "sim-time limit 8.0 s reached" in text, text[-3000:]
