@@ -8,6 +8,8 @@ import functools
 import io
 import json
 import logging
+import os
+import sys
 
 import pytest
 
@@ -100,6 +102,26 @@ def test_scheduler_address_gives_the_serial_results(cluster, serial):
 def test_default_local_cluster_gives_the_serial_results(serial):
     got, seen, bar = _sweep(FLY, CELLS, jobs=2)
     _check_same(got, seen, bar, serial)
+
+
+@pytest.mark.slow
+def test_the_default_local_clusters_workers_start_with_the_closed_loop_loaded(monkeypatch):
+    """Its workers are forked from a server that flew sweep_worker's warm-up (not spawned by
+    this process): a task sent by value finds the model's kernels compiled before it ran any,
+    and the environment of this process at the sweep (not the server's from its start)."""
+    monkeypatch.setenv("KITE_SWEEP_TEST", f"env of {os.getpid()}")
+
+    def probe(_):  # nested: pickled by value, nothing imported for it
+        model = sys.modules.get("kite_gu.core.model")
+        compiled = model is not None and len(model.step.signatures) > 0
+        return os.getppid(), compiled, os.environ.get("KITE_SWEEP_TEST")
+
+    got, _, _ = _sweep(probe, [0, 1, 2, 3], jobs=2)
+    assert len(got) == 4
+    for parent, compiled, environ in got.values():
+        assert parent != os.getpid()  # the server's child, not ours
+        assert compiled
+        assert environ == f"env of {os.getpid()}"
 
 
 @pytest.mark.slow

@@ -6,7 +6,8 @@ order), on a Dask ``distributed`` cluster:
 
 * ``scheduler=None`` and ``jobs > 1``: a ``distributed.LocalCluster`` made for this call,
   ``jobs`` worker processes of one thread each, no dashboard, its logs silenced (a failed
-  task is reported by its exception, below);
+  task is reported by its exception, below); its workers are forked from a server process
+  that imported the closed loop and ``fn``'s module once (:func:`_forkserver`);
 * ``scheduler="tcp://host:port"``: a ``distributed.Client`` to a cluster that runs already
   (``dask scheduler`` and ``dask worker tcp://host:port`` started with this project's
   environment, e.g. after ``source env.sh``: the workers import ``kite_gu``); ``jobs`` is then
@@ -32,6 +33,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import logging
+import os
 import uuid
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any
@@ -55,21 +57,24 @@ def run_sweep(
     if not items:
         _serial(fn, items, on_result, bar)
         return
-    with sweep_session(jobs, scheduler) as run:
+    with sweep_session(jobs, scheduler, preload=_module_of(fn)) as run:
         run(fn, items, on_result, bar)
 
 
 @contextlib.contextmanager
-def sweep_session(jobs: int, scheduler: str | None = None) -> Iterator[Callable[..., None]]:
+def sweep_session(
+    jobs: int, scheduler: str | None = None, preload: Sequence[str] = ()
+) -> Iterator[Callable[..., None]]:
     """One cluster for several sweeps in a row (an optimizer's generations): yields
     ``run(fn, items, on_result, bar)``, each call as :func:`run_sweep` on the same cluster (or
-    in this process, in order, for ``jobs <= 1`` and no ``scheduler``)."""
+    in this process, in order, for ``jobs <= 1`` and no ``scheduler``). ``preload``: modules a
+    local cluster's workers import before their first task (those of the functions to run)."""
     if scheduler is None and jobs <= 1:
         yield _serial
         return
     import distributed  # here: the serial path and importers of this module need no Dask
 
-    with _client(distributed, jobs, scheduler) as client, client.as_current():
+    with _client(distributed, jobs, scheduler, preload) as client, client.as_current():
         # as_current: distributed.wait below uses this client even if the caller has others
         yield functools.partial(_on_cluster, distributed, client)
 
@@ -108,14 +113,17 @@ def _on_cluster(distributed, client, fn, items, on_result, bar) -> None:
 
 
 @contextlib.contextmanager
-def _client(distributed: Any, jobs: int, scheduler: str | None) -> Iterator[Any]:
+def _client(
+    distributed: Any, jobs: int, scheduler: str | None, preload: Sequence[str] = ()
+) -> Iterator[Any]:
     """A Client to ``scheduler``, or to a LocalCluster of ``jobs`` processes made for it
-    (both closed on exit)."""
+    (both closed on exit), its workers forked with ``preload`` imported (:func:`_forkserver`)."""
     if scheduler is not None:
         with distributed.Client(scheduler) as client:
             yield client
         return
     with (
+        _forkserver(distributed, preload),
         distributed.LocalCluster(
             n_workers=jobs,
             threads_per_worker=1,
@@ -125,7 +133,41 @@ def _client(distributed: Any, jobs: int, scheduler: str | None) -> Iterator[Any]
             # "port 8787 is already in use" warning when another cluster runs here
             scheduler_kwargs={"dashboard_address": ":0"},
             silence_logs=logging.CRITICAL,
+            # the environment of now (a forked worker would have the server's, from its start)
+            env=dict(os.environ),
         ) as cluster,
         distributed.Client(cluster) as client,
     ):
         yield client
+
+
+def _module_of(fn: Callable[..., Any]) -> tuple[str, ...]:
+    """The module that defines ``fn`` (through ``functools.partial``), if a worker can import
+    it by name (not ``__main__``)."""
+    while isinstance(fn, functools.partial):
+        fn = fn.func
+    name = getattr(fn, "__module__", None)
+    return (name,) if isinstance(name, str) and name != "__main__" else ()
+
+
+@contextlib.contextmanager
+def _forkserver(distributed: Any, preload: Sequence[str]) -> Iterator[None]:
+    """While in it, a local cluster's workers are forked from a server process (Python's
+    ``forkserver`` start method) instead of each being a new interpreter (``spawn``, Dask's
+    default). The server, started with the first worker of this process, imported
+    :mod:`kite_gu.analysis.sweep_worker` (Dask's worker, the closed loop and its compiled
+    kernels) and ``preload`` once: a worker then starts with them in memory (about 4 s of
+    CPU less each on this project's 2-core machine, docs/benchmarks.md) and computes the same.
+    The server serves this process's later clusters as well; its preload list is the one of
+    the first (a module it lacks is imported by the worker that needs it, as before)."""
+    import multiprocessing
+
+    import dask
+
+    with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
+        # distributed sets its own preload list at its first use of the method: let it, then
+        # set ours (read when the server starts; once it runs, a new list changes nothing)
+        distributed.utils.get_mp_context()
+        names = ["kite_gu.analysis.sweep_worker", *preload]
+        multiprocessing.get_context("forkserver").set_forkserver_preload(names)
+        yield

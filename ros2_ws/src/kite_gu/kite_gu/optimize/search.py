@@ -219,7 +219,7 @@ def optimize(
     )
     counts = {"flown": 0, "reused": 0}
     history: list[list[obj.Evaluation]] = []
-    with sweep_session(jobs, scheduler) as run:
+    with sweep_session(jobs, scheduler, preload=(obj.__name__,)) as run:
         start = _evaluate(setup, 0, [x0], journal, run, say, counts)[0]
         history.append([start])
         best = start
@@ -258,7 +258,7 @@ def held_out(
         rows[i] = row
         bar.advance(1.0, f"seed {row['seed']}, {row['wall_s']:.1f} s")
 
-    with sweep_session(jobs, scheduler) as run:
+    with sweep_session(jobs, scheduler, preload=(obj.__name__,)) as run:
         run(obj.fly, jobs_, done, bar)
     n = len(seeds)
     return [obj.combine(x, [rows[k * n + j] for j in range(n)]) for k, x in enumerate(xs)]
