@@ -39,6 +39,7 @@ KEYS = {
     "backports": "mcap-ros2-support",  # backports.zstd, tried before zstandard
     "cvxpy": "python3-cvxpy-pip",
     "distributed": None,  # no rosdep key: requirements.txt, named in package.xml
+    "dask": None,  # distributed's own dependency, pinned to its release (requirements.txt)
     "foxglove": None,  # foxglove-sdk: the same
     "cma": None,  # the same
     "compression": None,  # compression.zstd: the standard library from Python 3.14
