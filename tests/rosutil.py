@@ -25,11 +25,12 @@ import contextlib
 import itertools
 import json
 import os
+import re
 import signal
 import struct
 import subprocess
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Collection, Iterator, Sequence
 from pathlib import Path
 
 import rclpy
@@ -223,51 +224,78 @@ def bridge_port(output: Callable[[], str], timeout: float = 30.0) -> int:
     raise AssertionError(f"the bridge did not say its port:\n{output()}")
 
 
-async def foxglove_subscribe(port: int, topic: str, timeout: float = 30.0):
-    """A client of the Foxglove WebSocket protocol on 127.0.0.1:``port``: connect, wait for
-    ``topic`` to be advertised, subscribe to it, and return (the serverInfo message, every
-    advertised channel by id, the topic's channel, the CDR payload of the first message)."""
+async def foxglove_collect(
+    port: int, topics: Sequence[str], advertised: Collection[str] = (), timeout: float = 30.0
+):
+    """A client of the Foxglove WebSocket protocol on 127.0.0.1:``port``, over one connection:
+    subscribe to each of ``topics`` once it is advertised, and wait until each has sent a
+    message and each of ``advertised`` is advertised too (the bridge polls the graph, so a
+    topic appears once the bridge has discovered its publisher). Returns (the serverInfo
+    message, every advertised channel by id, ``{topic: (its channel, the CDR payload of its
+    first message)}``). One connection waits for all of it at once: a short run may be over
+    before a second connection would be made."""
     import websockets
 
     async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS) as ws:
         assert ws.subprotocol in SUBPROTOCOLS
         channels: dict[int, dict] = {}
+        subscribed: dict[int, dict] = {}  # subscription id -> channel
+        first: dict[str, tuple[dict, bytes]] = {}
         info = None
+
+        def complete() -> bool:
+            seen = {c["topic"] for c in channels.values()}
+            return len(first) == len(set(topics)) and set(advertised) <= seen
+
+        async def subscribe(ch: dict) -> None:
+            sub_id = len(subscribed) + 1
+            subscribed[sub_id] = ch
+            sub = {"id": sub_id, "channelId": ch["id"]}
+            await ws.send(json.dumps({"op": "subscribe", "subscriptions": [sub]}))
+
         async with asyncio.timeout(timeout):
-            while True:
-                frame = await ws.recv()
+            while not complete():
+                try:
+                    frame = await ws.recv()
+                except websockets.ConnectionClosed as exc:
+                    seen = sorted({c["topic"] for c in channels.values()})
+                    raise AssertionError(
+                        f"the bridge closed the connection ({exc}) with messages of "
+                        f"{sorted(first)} of {sorted(topics)}, advertised {seen}"
+                    ) from exc
                 if isinstance(frame, str):
                     msg = json.loads(frame)
                     if msg["op"] == "serverInfo":
                         info = msg
                     elif msg["op"] == "advertise":
                         channels.update({c["id"]: c for c in msg["channels"]})
-                        mine = [c for c in channels.values() if c["topic"] == topic]
-                        if mine:
-                            ch = mine[0]
-                            sub = {"id": 7, "channelId": ch["id"]}
-                            await ws.send(json.dumps({"op": "subscribe", "subscriptions": [sub]}))
+                        taken = {c["topic"] for c in subscribed.values()}
+                        for c in msg["channels"]:
+                            if c["topic"] in topics and c["topic"] not in taken:
+                                taken.add(c["topic"])
+                                await subscribe(c)
+                    elif msg["op"] == "status" and (
+                        m := re.fullmatch(r"Unknown channel ID: (\d+)", msg.get("message", ""))
+                    ):
+                        # The SDK's server (0.30.3) can advertise a channel a moment before it
+                        # takes subscriptions to it, and then refuses one with this status
+                        # (seen in 1 of 2 short real-time runs here): ask again, a little later.
+                        await asyncio.sleep(0.1)
+                        await subscribe(channels[int(m.group(1))])
                     continue
                 if frame[0] == MESSAGE_DATA:
                     sub_id, _log_time = struct.unpack_from("<IQ", frame, 1)
-                    assert sub_id == 7
-                    return info, channels, ch, bytes(frame[13:])
+                    ch = subscribed[sub_id]
+                    first.setdefault(ch["topic"], (ch, bytes(frame[13:])))
+        return info, channels, first
 
 
-async def foxglove_advertised(port: int, topics: set[str], timeout: float = 30.0) -> dict:
-    """A client of the Foxglove WebSocket protocol on 127.0.0.1:``port``: connect and wait until
-    every one of ``topics`` is advertised (the bridge polls the graph, so a topic appears once
-    the bridge has discovered its publisher); every advertised channel by id."""
-    import websockets
-
-    async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS) as ws:
-        channels: dict[int, dict] = {}
-        async with asyncio.timeout(timeout):
-            while not topics <= {c["topic"] for c in channels.values()}:
-                frame = await ws.recv()
-                if isinstance(frame, str) and (msg := json.loads(frame))["op"] == "advertise":
-                    channels.update({c["id"]: c for c in msg["channels"]})
-        return channels
+async def foxglove_subscribe(port: int, topic: str, timeout: float = 30.0):
+    """:func:`foxglove_collect` of one topic: (the serverInfo message, every advertised channel
+    by id, the topic's channel, the CDR payload of its first message)."""
+    info, channels, first = await foxglove_collect(port, [topic], timeout=timeout)
+    ch, payload = first[topic]
+    return info, channels, ch, payload
 
 
 class Recording:

@@ -175,7 +175,7 @@ def test_realtime_foxglove_serves_the_flying_graph(tmp_path):
     import asyncio
 
     from rclpy.serialization import deserialize_message
-    from rosutil import bridge_port, foxglove_advertised, foxglove_subscribe
+    from rosutil import bridge_port, foxglove_collect
     from sensor_msgs.msg import JointState
     from visualization_msgs.msg import MarkerArray
 
@@ -191,20 +191,23 @@ def test_realtime_foxglove_serves_the_flying_graph(tmp_path):
     log = out / "logs" / "foxglove_bridge.log"
     try:
         port = bridge_port(lambda: log.read_text() if log.exists() else "", timeout=120.0)
-        _, _, ch, data = asyncio.run(foxglove_subscribe(port, itf.LINE_ANGLES, 60.0))
+        # one connection for all of it, while the 8 s run flies; the ground unit's own topics
+        # once the bridge has discovered them (it polls the graph; sim_node starts with the
+        # other nodes, so its samples can come first)
+        control = {itf.ESTIMATE, itf.CONTROLLER_STATE}
+        _, channels, first = asyncio.run(
+            foxglove_collect(port, [itf.LINE_ANGLES, itf.VIZ_MARKERS], control, 60.0)
+        )
+        ch, data = first[itf.LINE_ANGLES]
         assert ch["schemaName"] == "sensor_msgs/msg/JointState" and ch["encoding"] == "cdr"
         angles = deserialize_message(data, JointState)
         assert tuple(angles.name) == itf.LINE_ANGLE_NAMES
         assert 0.0 < angles.position[1] < math.pi / 2  # the elevation of a flying wing
-        _, _, ch, data = asyncio.run(foxglove_subscribe(port, itf.VIZ_MARKERS, 60.0))
+        ch, data = first[itf.VIZ_MARKERS]
         assert ch["schemaName"] == "visualization_msgs/msg/MarkerArray"
         arr = deserialize_message(data, MarkerArray)
         tether = next(m for m in arr.markers if m.ns == "tether")
         assert tether.header.frame_id == "gu" and tether.points[-1].z > 0.0
-        # the ground unit's own topics too, once the bridge has discovered them (it polls the
-        # graph; sim_node starts with the other nodes, so its samples can come first)
-        control = {itf.ESTIMATE, itf.CONTROLLER_STATE}
-        channels = asyncio.run(foxglove_advertised(port, control, 60.0))
         assert {c["topic"] for c in channels.values()} >= control
     finally:
         text, _ = proc.communicate(timeout=300)
