@@ -3,9 +3,10 @@
 #   scripts/test.sh            the whole suite (what CI runs, .ci/run): everything but the graph
 #                              flights and fault matrix (tests/graph/, marker `graph`) on three
 #                              pytest-xdist workers (each with its own ROS domains,
-#                              tests/rosutil.py), then the graph flights one after another (each
-#                              keeps both cores busy: in parallel they only take turns)
-#   scripts/test.sh --quick    lint and the first of the two: the edit loop, 3.5 to 5.5 minutes
+#                              tests/rosutil.py), then the graph flights on two (a lockstep
+#                              graph keeps about 1.4-1.7 of the two cores busy; two of them
+#                              side by side 1.8: docs/benchmarks.md)
+#   scripts/test.sh --quick    lint and the first of the two: the edit loop, 3 to 5.5 minutes
 #                              on 2 cores (the machine's speed varies)
 # Other arguments go to pytest, e.g. `scripts/test.sh -m "not slow" -k core`.
 set -euo pipefail
@@ -70,7 +71,7 @@ stages=1
 pytest_stage "not graph" -m "$(with_user_m "not graph")" -n 3 --dist loadfile ${args[@]+"${args[@]}"}
 if [[ $quick -eq 0 ]]; then
   stages=2
-  pytest_stage "graph" -m "$(with_user_m graph)" ${args[@]+"${args[@]}"}
+  pytest_stage "graph" -m "$(with_user_m graph)" -n 2 --dist loadfile ${args[@]+"${args[@]}"}
 fi
 if [[ ${#empty[@]} -eq $stages ]]; then
   echo "[test] error: pytest collected no tests (exit code 5); that counts as a failure." >&2
