@@ -123,6 +123,38 @@ sys.exit(spin.run([N], work=work, timeout_sec=0.1))
     assert code == 0, out
 
 
+def test_a_sigterm_during_the_executors_first_update_ends_cleanly():
+    """SIGTERM while the executor registers the node's entities, made certain: the first of
+    the node's waitables (its publishers' event handlers) sends it when the executor adds it
+    to its wait set, then waits 0.3 s. With rclpy's own signal handler the context was shut
+    down meanwhile, the second waitable failed ("the given context is not valid"), the
+    first one's callbacks stayed registered and the executor's destructor aborted the
+    process ("Destroying callback manager with callbacks remaining", exit -6; seen in CI
+    with a SIGTERM right after the start). The context now stays up until the spinning has
+    ended: exit 0 after the node's close()."""
+    body = """
+import os, signal
+class W(N):
+    fired = False
+    @property
+    def waitables(self):
+        items = list(super().waitables)
+        if not W.fired and len(items) >= 2:
+            W.fired = True
+            first, add = items[0], items[0].add_to_wait_set
+            def add_then_term(wait_set):
+                add(wait_set)
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(0.3)
+            first.add_to_wait_set = add_then_term
+        return iter(items)
+sys.exit(spin.run([lambda: W("spin_update")], timeout_sec=0.1))
+"""
+    code, out = run_py(body, "spin_h")
+    assert code == 0, out
+    assert "closed spin_update" in out and "callbacks remaining" not in out, out
+
+
 def test_a_publish_cut_by_the_shutdown_ends_cleanly_but_other_errors_do_not():
     """A timer publishing while SIGTERM shuts the context down fails inside spin_once
     ("publisher's context is invalid"): the process still exits 0. The same publish made to
