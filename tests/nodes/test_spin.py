@@ -181,11 +181,10 @@ sys.exit(spin.run([P], timeout_sec=0.1))
 
 
 def test_an_error_with_the_shutdown_on_its_way_ends_cleanly():
-    """SIGINT while the executor converts a message: pybind11 reports the pending
-    KeyboardInterrupt as a RuntimeError before rclpy's signal thread has shut the context
-    down. Emulated: the callback fails with the context up and SIGTERM follows 0.2 s later
-    (rclpy's handler shuts the context down without running ``on_shutdown`` callbacks); the
-    process exits 0 (the error is the shutdown's)."""
+    """An error in a callback with a stop on its way ends cleanly: SIGINT while the executor
+    converted a message made pybind11 report the pending KeyboardInterrupt as a RuntimeError
+    (rclpy's own signal handler, before bef3afb). Emulated: the callback fails and SIGTERM
+    follows 0.2 s later; the process exits 0 (the error is the shutdown's)."""
     body = """
 import os, signal, threading, time
 class P(N):
