@@ -125,8 +125,8 @@ sys.exit(spin.run([N], work=work, timeout_sec=0.1))
 
 def test_a_sigterm_during_the_executors_first_update_ends_cleanly():
     """SIGTERM while the executor registers the node's entities, made certain: the first of
-    the node's waitables (its publishers' event handlers) sends it when the executor adds it
-    to its wait set, then waits 0.3 s. With rclpy's own signal handler the context was shut
+    the node's waitables (its publishers' event handlers) the executor adds to its wait set
+    sends it, then waits 0.3 s. With rclpy's own signal handler the context was shut
     down meanwhile, the second waitable failed ("the given context is not valid"), the
     first one's callbacks stayed registered and the executor's destructor aborted the
     process ("Destroying callback manager with callbacks remaining", exit -6; seen in CI
@@ -135,18 +135,20 @@ def test_a_sigterm_during_the_executors_first_update_ends_cleanly():
     body = """
 import os, signal
 class W(N):
-    fired = False
+    patched = fired = False
     @property
     def waitables(self):
         items = list(super().waitables)
-        if not W.fired and len(items) >= 2:
-            W.fired = True
-            first, add = items[0], items[0].add_to_wait_set
-            def add_then_term(wait_set):
-                add(wait_set)
-                os.kill(os.getpid(), signal.SIGTERM)
-                time.sleep(0.3)
-            first.add_to_wait_set = add_then_term
+        if not W.patched and len(items) >= 2:
+            W.patched = True
+            for w in items:  # the executor adds them in its own order: the first one fires
+                def add_then_term(wait_set, add=w.add_to_wait_set):
+                    add(wait_set)
+                    if not W.fired:
+                        W.fired = True
+                        os.kill(os.getpid(), signal.SIGTERM)
+                        time.sleep(0.3)
+                w.add_to_wait_set = add_then_term
         return iter(items)
 sys.exit(spin.run([lambda: W("spin_update")], timeout_sec=0.1))
 """
