@@ -232,10 +232,16 @@ def test_recorder_records_every_message_with_sim_log_times(recorded):
         msgs = data[topic]
         assert [itf.stamp_ns(m.header.stamp) for _, m in msgs] == steps  # in order
         log = [t for t, _ in msgs]
+        # log time = the latest /clock received when the message was handled: a value of the
+        # clock (0 before the first one), never going back; mostly the step's own. How far
+        # one message leads or lags is the scheduler's: rmw_fastrtps reports every sample
+        # unread by the time its listener runs in one callback, so a late listener hands
+        # the executor several steps of one topic at once (more than one step in a CI run
+        # with a graph flight alongside, where this allowed one)
         assert log == sorted(log)
-        # log time = the latest /clock received: the step's, or a neighbour's when the
-        # executor handled the two topics in the other order
-        assert all(abs(lt - s) <= DT_NS for lt, s in zip(log, steps, strict=True))
+        assert set(log) <= {0, *steps}, sorted(set(log) - {0, *steps})[:5]
+        offsets = sorted((lt - s) // DT_NS for lt, s in zip(log, steps, strict=True))
+        assert offsets[len(offsets) // 2] == 0, offsets  # the median: the step's own /clock
     assert [m.position.tolist() for _, m in data[JOINTS]][:2] == [[0.0, 0.0], [1.0, 2.0]]
     assert [m.vector.x for _, m in data[WIND]] == [float(k) for k in range(N)]
     phase = data[PHASE]

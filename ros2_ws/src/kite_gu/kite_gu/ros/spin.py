@@ -105,7 +105,8 @@ def spin(executor, stop: threading.Event | Stopper, timeout_sec: float = 1.0) ->
 
 def _shutdown_follows(context, stop: threading.Event, grace: float) -> bool:
     """Whether the context is shut down (or ``stop`` set) now or within ``grace`` [s] of wall
-    time. Polled: a shutdown by rclpy's signal handler runs no ``on_shutdown`` callback."""
+    time. Polled: both can come from another thread (a node's ``rclpy.shutdown()``, the
+    signal watcher)."""
     end = time.monotonic() + grace
     while context.ok() and not stop.is_set():
         if time.monotonic() >= end:
