@@ -59,8 +59,8 @@ class Stopper:
     executor spins on (:meth:`future` gives one per ``spin_until_future_complete``), so the
     executor returns at once instead of at its next timeout. From any thread."""
 
-    def __init__(self, event: threading.Event | None = None) -> None:
-        self.event = threading.Event() if event is None else event
+    def __init__(self) -> None:
+        self.event = threading.Event()
         self._future: Future | None = None
 
     def future(self) -> Future:
@@ -79,11 +79,10 @@ class Stopper:
             future.set_result(None)
 
 
-def spin(executor, stop: threading.Event | Stopper, timeout_sec: float = 1.0) -> None:
-    """Spin until the default context is shut down or ``stop`` is set (looked at every
-    ``timeout_sec`` of wall time, at once for a :class:`Stopper`'s stop); sets ``stop`` on the
-    way out (so a main thread waiting on it wakes)."""
-    stopper = stop if isinstance(stop, Stopper) else Stopper(stop)
+def spin(executor, stopper: Stopper, timeout_sec: float = 1.0) -> None:
+    """Spin until the default context is shut down (looked at every ``timeout_sec`` of wall
+    time) or ``stopper`` stops (at once); sets its event on the way out (so a main thread
+    waiting on it wakes)."""
     event = stopper.event
     context = rclpy.get_default_context()
     try:
