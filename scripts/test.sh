@@ -8,6 +8,8 @@
 #                              side by side 1.8: docs/benchmarks.md)
 #   scripts/test.sh --quick    lint and the first of the two: the edit loop, 3 to 5.5 minutes
 #                              on 2 cores (the machine's speed varies)
+# Both stages hand out whole modules (--dist loadfile) longest first: tests/conftest.py orders
+# them (LONG_FIRST) and --no-loadscope-reorder keeps that order.
 # Other arguments go to pytest, e.g. `scripts/test.sh -m "not slow" -k core`.
 set -euo pipefail
 
@@ -68,10 +70,10 @@ done
 with_user_m() { if [[ -n "$user_m" ]]; then echo "($user_m) and ($1)"; else echo "$1"; fi; }
 
 stages=1
-pytest_stage "not graph" -m "$(with_user_m "not graph")" -n 3 --dist loadfile ${args[@]+"${args[@]}"}
+pytest_stage "not graph" -m "$(with_user_m "not graph")" -n 3 --dist loadfile --no-loadscope-reorder ${args[@]+"${args[@]}"}
 if [[ $quick -eq 0 ]]; then
   stages=2
-  pytest_stage "graph" -m "$(with_user_m graph)" -n 2 --dist loadfile ${args[@]+"${args[@]}"}
+  pytest_stage "graph" -m "$(with_user_m graph)" -n 2 --dist loadfile --no-loadscope-reorder ${args[@]+"${args[@]}"}
 fi
 if [[ ${#empty[@]} -eq $stages ]]; then
   echo "[test] error: pytest collected no tests (exit code 5); that counts as a failure." >&2
