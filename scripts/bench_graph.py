@@ -8,7 +8,8 @@ Checks REV (default: HEAD~1) out into a git worktree under DIR (its own colcon b
 tree's venv), then flies ``scripts/full_cycle.sh`` of both trees alternately, N rounds each
 (default 3; one power cycle of the default scenario unless options are given), and prints per
 run the real-time factor (sim seconds per wall second, sim_node's own figure from the bag's
-last diagnostics; with ``--no-record`` the launcher's, from sim_node's start), the missed
+last diagnostics; with ``--no-record`` the same figure from the launcher's summary, or where a
+tree's launcher does not print it the launcher's own, from sim_node's start), the missed
 deadlines, the messages recorded and whether the run found its bag complete (its
 ``metrics.json``), then the median of each side and their ratio.
 Alternating, so a change of the machine's load hits both alike. Only a benchmark: it prints
@@ -84,8 +85,11 @@ def fly(tree: Path, out: Path, options: list[str]) -> dict:
     counts = kbag.topic_counts(out / "bag") if (out / "bag").exists() else {}
     lat = m.get("control_latency", {})
     rtf = float(m.get("sim_node", {}).get("real_time_factor", "nan"))
-    if not m:  # --no-record: no bag, no metrics; the launcher's summary line has the factor
-        found = re.findall(r"([0-9.]+)x real time, not recorded", proc.stdout + proc.stderr)
+    if not m:  # --no-record: no bag, no metrics; the launcher's summary line has the factor,
+        # sim_node's own where the tree's launcher prints it (since 2026-12-25), else its own
+        said = proc.stdout + proc.stderr
+        found = re.findall(r"sim_node's own figure from its first step: ([0-9.]+)x", said)
+        found = found or re.findall(r"([0-9.]+)x real time, not recorded", said)
         rtf = float(found[-1]) if found else math.nan
     return {
         "latency": {

@@ -276,6 +276,8 @@ def test_no_record_flies_the_control_graph_alone(tmp_path):
     assert proc.returncode == 1, proc.stderr[-3000:]
     assert "sim-time limit 8.0 s reached" in proc.stderr
     assert "x real time, not recorded (--no-record)" in proc.stderr
+    # and sim_node's own factor from its first step (NaN when its status came before it)
+    assert re.search(r"sim_node's own figure from its first step: (nan|[0-9.]+)x", proc.stderr)
     assert not (out / "bag").exists() and not (out / "metrics.json").exists()
     assert sorted(p.stem for p in (out / "logs").glob("*.log")) == [
         "controller_node",

@@ -413,13 +413,15 @@ def run(
             # run() makes the monitor's subscriptions: now, with the graph connected
             code = mon.run(max_sim_time=opts.max_sim_time or 1e9)
             sim_t = mon.progress.sim_t
+            sim_rtf = mon.progress.sim_real_time_factor
         wall = time.monotonic() - t0
         # the nodes first, all at once, then the recorder (started first), which hears all
         codes = g.stop(last=["recorder_node"] if opts.record else [])
     if not opts.record:
         say(
             f"{sim_t:.1f} s of sim time in {wall:.1f} s wall, "
-            f"{sim_t / wall if wall > 0 else 0.0:.1f}x real time, not recorded (--no-record)"
+            f"{sim_t / wall if wall > 0 else 0.0:.1f}x real time, not recorded (--no-record); "
+            f"sim_node's own figure from its first step: {sim_rtf:.2f}x real time"
         )
         return Result(out, code, None, wall, codes, recorded=False)
     metrics = subprocess.run(

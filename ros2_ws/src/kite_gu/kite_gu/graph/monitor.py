@@ -63,6 +63,10 @@ class Progress:
     cycles: int = 0
     missed: str = "0"
     real_time_factor: float = 0.0
+    """sim time over the wall time since the monitor began to watch (start-up included)"""
+    sim_real_time_factor: float = float("nan")
+    """sim_node's own figure in its last ``/diagnostics``: sim seconds per wall second since
+    its first step (NaN before one came)"""
 
 
 class ProcessFaults:
@@ -196,6 +200,10 @@ class Monitor:
                 continue
             values = {kv.key: kv.value for kv in st.values}
             self.progress.missed = values.get("missed_deadlines", self.progress.missed)
+            try:
+                self.progress.sim_real_time_factor = float(values["real_time_factor"])
+            except (KeyError, ValueError):
+                pass
             ended = values.get("ended", "")
             if ended and ended not in ("", "none", "running", "duration"):
                 self.sim_ended = ended
