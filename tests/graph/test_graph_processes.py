@@ -85,6 +85,21 @@ def test_stop_terminates_all_at_once_then_the_last_ones(tmp_path):
     assert "recorder saw done a,b" in (tmp_path / "recorder.log").read_text()
 
 
+def test_a_source_is_stopped_a_moment_before_the_others(tmp_path):
+    """``source`` (a real-time sim_node) has its SIGTERM ``settle`` s before the others, so the
+    nodes answering its last samples are still up when it stops; the last ones last."""
+    with gp.Graph(tmp_path) as g:
+        _child(g, "recorder", "after:a,b,sim")
+        _child(g, "a", "after:sim")
+        _child(g, "sim")
+        _child(g, "b", "after:sim")
+        codes = g.stop(last=["recorder"], source=["sim"], settle=0.5, timeout=30)
+    assert codes == {"a": 0, "sim": 0, "b": 0, "recorder": 0}
+    for name in ("a", "b"):
+        assert f"{name} saw done sim" in (tmp_path / f"{name}.log").read_text()
+    assert "recorder saw done a,b,sim" in (tmp_path / "recorder.log").read_text()
+
+
 def test_a_process_ignoring_sigterm_is_killed_after_the_timeout(tmp_path):
     said = []
     with gp.Graph(tmp_path, say=said.append) as g:

@@ -46,6 +46,11 @@ from kite_gu.ros import interface as itf
 
 CONNECT_TIMEOUT_S = 60.0
 CONTROL_NODES = ("estimator_node", "controller_node", "reeling_node")
+REALTIME_STOP_SETTLE_S = 0.05
+"""wall seconds a real-time sim_node is stopped before the other nodes: five control periods,
+far below their input watchdogs (0.5-1 s), above the 2-4 steps by which a SCHED_FIFO sim_node
+outlived the others when all were stopped at once (the last steps' answers then missing from
+the bag, docs/benchmarks.md)"""
 
 
 # ------------------------------------------------------------------------------ options
@@ -415,8 +420,15 @@ def run(
             sim_t = mon.progress.sim_t
             sim_rtf = mon.progress.sim_real_time_factor
         wall = time.monotonic() - t0
-        # the nodes first, all at once, then the recorder (started first), which hears all
-        codes = g.stop(last=["recorder_node"] if opts.record else [])
+        # the nodes first, all at once, then the recorder (started first), which hears all;
+        # in real time sim_node a moment before the others: it steps on its own timer, and the
+        # samples of its last steps are still to be answered (they are, in the bag)
+        realtime = p.sim.mode == "realtime"
+        codes = g.stop(
+            last=["recorder_node"] if opts.record else [],
+            source=["sim_node"] if realtime else [],
+            settle=REALTIME_STOP_SETTLE_S,
+        )
     if not opts.record:
         say(
             f"{sim_t:.1f} s of sim time in {wall:.1f} s wall, "

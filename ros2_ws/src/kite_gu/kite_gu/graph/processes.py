@@ -295,6 +295,8 @@ class Graph:
         names: Iterable[str] | None = None,
         *,
         last: Iterable[str] = (),
+        source: Iterable[str] = (),
+        settle: float = 0.0,
         timeout: float = STOP_TIMEOUT_S,
         group: str | None = None,
     ) -> dict[str, int]:
@@ -303,6 +305,9 @@ class Graph:
         then to those in ``last`` (e.g. the recorder, which must hear everything the others
         said); SIGKILL for any still running ``timeout`` s after its SIGTERM.
 
+        ``source`` (e.g. a real-time sim_node, which steps on its own timer) get their SIGTERM
+        ``settle`` wall seconds before the others (far below any input watchdog), so the
+        samples it sent last are answered before the nodes answering them stop.
         ``names`` (default: every process, or those of ``group``) selects what to stop.
         Returns ``{name: exit code}`` of the stopped ones; a nonzero code other than the
         SIGTERM one (-15) is reported through ``say`` with the log's path.
@@ -311,11 +316,18 @@ class Graph:
             names = [n for n, p in self.procs.items() if group is None or p.group == group]
         names = [n for n in names if n in self.procs]
         last = [n for n in last if n in names]
+        source = [n for n in source if n in names and n not in last]
         first = [n for n in names if n not in last]
         codes: dict[str, int] = {}
         for batch in (first, last):
-            for n in batch:
+            ahead = [n for n in batch if n in source]
+            for n in ahead:
                 self._terminate(self.procs[n])
+            if ahead and settle > 0.0:
+                time.sleep(settle)
+            for n in batch:
+                if n not in ahead:
+                    self._terminate(self.procs[n])
             for n in batch:
                 codes[n] = self._reap(self.procs[n], timeout)
         return codes
