@@ -26,6 +26,17 @@ def ros2(env: dict, *args: str, timeout: float = 60.0) -> subprocess.CompletedPr
     )
 
 
+def ros2_seen(env: dict, seen, *args: str, tries: int = 5) -> subprocess.CompletedProcess:
+    """``ros2 ARGS`` again (each a new participant, which discovers the graph anew within its
+    spin time: up to about 3 s here, so a query can miss a node that is up) until ``seen`` of
+    its stdout holds, at most ``tries`` times; the last answer."""
+    for _ in range(tries):
+        r = ros2(env, *args)
+        if seen(r.stdout):
+            break
+    return r
+
+
 @pytest.fixture(scope="module")
 def estimator(tmp_path_factory):
     from rosutil import isolation
@@ -33,20 +44,30 @@ def estimator(tmp_path_factory):
     with isolation() as env:
         proc = NodeProcess("estimator_node", [], env)
         # until its endpoints are seen (a node's name can reach the graph before them)
-        for _ in range(10):
-            if "/estimator/estimate" in ros2(env, "topic", "list").stdout:
-                break
+        up = ros2_seen(env, lambda out: "/estimator/estimate" in out, "topic", "list", tries=10)
+        assert "/estimator/estimate" in up.stdout, "the estimator's topics never showed"
         yield env
         proc.stop()
 
 
 def test_node_and_topic_lists(estimator):
-    assert "/estimator_node" in ros2(estimator, "node", "list").stdout.split()
-    lines = ros2(estimator, "topic", "list", "-t").stdout.splitlines()
-    assert "/estimator/estimate [sensor_msgs/msg/JointState]" in lines
-    info = ros2(estimator, "topic", "info", "/estimator/estimate").stdout
+    nodes = ros2_seen(estimator, lambda out: "/estimator_node" in out.split(), "node", "list")
+    assert "/estimator_node" in nodes.stdout.split()
+    want = "/estimator/estimate [sensor_msgs/msg/JointState]"
+    lines = ros2_seen(estimator, lambda out: want in out.splitlines(), "topic", "list", "-t")
+    assert want in lines.stdout.splitlines()
+    info = ros2_seen(
+        estimator, lambda out: "Publisher count: 1" in out, "topic", "info", "/estimator/estimate"
+    ).stdout
     assert "Type: sensor_msgs/msg/JointState" in info and "Publisher count: 1" in info
-    verbose = ros2(estimator, "topic", "info", "-v", "/estimator/estimate").stdout
+    verbose = ros2_seen(
+        estimator,
+        lambda out: "Node name: estimator_node" in out,
+        "topic",
+        "info",
+        "-v",
+        "/estimator/estimate",
+    ).stdout
     assert "Node name: estimator_node" in verbose and "Reliability: RELIABLE" in verbose
 
 
