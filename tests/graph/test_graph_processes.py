@@ -197,6 +197,42 @@ except gp.Interrupted as exc:
         os.kill(kid, 0)
 
 
+def test_sigkill_to_the_launcher_stops_its_children(tmp_path):
+    """A launcher killed with SIGKILL runs no cleanup: its children get SIGTERM from the
+    kernel (the parent-death signal) and end as on a stop, in their own group or session."""
+    for new_session in (False, True):
+        logs = tmp_path / f"session_{new_session}"
+        code = f"""
+import sys, time
+from pathlib import Path
+from kite_gu.graph import processes as gp
+with gp.Graph(Path({str(logs)!r}), new_session={new_session}) as g:
+    p = g.start("kid", [sys.executable, "-c", {CHILD!r}, "kid"], prefix=["env", "-C", g.logs])
+    print(p.pid, flush=True)
+    while True:
+        time.sleep(0.05)
+"""
+        launcher = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+        kid = int(launcher.stdout.readline())
+        end = time.monotonic() + 20
+        while "kid up" not in (logs / "kid.log").read_text() and time.monotonic() < end:
+            time.sleep(0.02)
+        launcher.kill()
+        assert launcher.wait(timeout=30) == -signal.SIGKILL
+        end = time.monotonic() + 20
+        while not (logs / "kid.done").exists() and time.monotonic() < end:
+            time.sleep(0.02)
+        assert "kid TERM" in (logs / "kid.log").read_text()
+        while time.monotonic() < end:  # reaped by init once it exits
+            try:
+                os.kill(kid, 0)
+            except ProcessLookupError:
+                break
+            time.sleep(0.02)
+        with pytest.raises(ProcessLookupError):
+            os.kill(kid, 0)
+
+
 def test_real_time_runs_the_nodes_off_the_control_path_at_a_lower_priority(tmp_path):
     """full_cycle.start_nodes in real time: the recorder, viz_node and the Foxglove bridge
     under topology.BACKGROUND_PREFIX, the control nodes as they are; in lockstep no prefix.

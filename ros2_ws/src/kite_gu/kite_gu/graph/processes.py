@@ -14,6 +14,7 @@ waiting for the DDS graph is :mod:`kite_gu.graph.observe`.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import shutil
 import signal
@@ -26,6 +27,32 @@ from pathlib import Path
 
 STOP_TIMEOUT_S = 10.0
 """wall seconds a process has after SIGTERM before it is killed"""
+
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+try:
+    _prctl = ctypes.CDLL(None, use_errno=True).prctl
+except (OSError, AttributeError):  # not Linux: the processes outlive a killed launcher
+    _prctl = None
+
+
+def _child_setup(own_group: bool, launcher: int):
+    """What a started process does between fork and exec: its own process group (unless it
+    has its own session already), and SIGTERM when the launcher dies. A launcher ended by
+    SIGKILL (a test's timeout, the OOM killer) runs no cleanup of its own; without this its
+    nodes went on flying in its ROS domain (found 2026-12-25: the next test of the same
+    pytest worker shared the domain with them). ``launcher`` is checked after the prctl: a
+    launcher that died before it was set has no death left to signal."""
+
+    def setup() -> None:
+        if own_group:
+            os.setpgrp()
+        if _prctl is not None:
+            _prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+            if os.getppid() != launcher:
+                os.kill(os.getpid(), signal.SIGTERM)
+
+    return setup
+
 
 PACKAGE = "kite_gu"
 
@@ -227,9 +254,9 @@ class Graph:
                 stderr=subprocess.STDOUT,
                 env=env,
                 # its own process group: a Ctrl-C on the terminal reaches the launcher only,
-                # which then stops everything in order
+                # which then stops everything in order; SIGTERM if the launcher is killed
                 start_new_session=self.new_session,
-                preexec_fn=None if self.new_session else os.setpgrp,
+                preexec_fn=_child_setup(not self.new_session, os.getpid()),
             )
         finally:
             if out is not subprocess.DEVNULL:
