@@ -6,8 +6,8 @@
 #                              tests/rosutil.py), then the graph flights on two (a lockstep
 #                              graph keeps about 1.4-1.7 of the two cores busy; two of them
 #                              side by side 1.8: docs/benchmarks.md)
-#   scripts/test.sh --quick    lint and the first of the two: the edit loop, 3 to 5.5 minutes
-#                              on 2 cores (the machine's speed varies)
+#   scripts/test.sh --quick    lint and the first of the two: the edit loop, under 2 minutes
+#                              on 2 cores (2026-12-25; 3 to 5.5 on a slower machine before)
 # Both stages hand out whole modules (--dist loadfile) longest first: tests/conftest.py orders
 # them (LONG_FIRST) and --no-loadscope-reorder keeps that order.
 # Other arguments go to pytest, e.g. `scripts/test.sh -m "not slow" -k core`.

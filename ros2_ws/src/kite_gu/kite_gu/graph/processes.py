@@ -5,7 +5,8 @@
 single ones (the process faults), stops all at once or one group, and collects exit codes. It
 is a context manager: leaving the ``with`` block by any path (return, exception, SIGINT or
 SIGTERM turned into :class:`Interrupted` by :func:`interrupt_on_signals`) stops every process it
-started, and only those, by PID.
+started, and only those, by PID; a launcher killed outright (SIGKILL: no block is left) has its
+processes sent SIGTERM by the kernel (their parent-death signal, on Linux).
 
 The processes are named; a name starts once (a restart keeps it). Nothing here imports rclpy:
 waiting for the DDS graph is :mod:`kite_gu.graph.observe`.
