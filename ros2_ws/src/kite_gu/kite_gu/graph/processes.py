@@ -42,7 +42,9 @@ def _child_setup(own_group: bool, launcher: int):
     SIGKILL (a test's timeout, the OOM killer) runs no cleanup of its own; without this its
     nodes went on flying in its ROS domain (found 2026-12-25: the next test of the same
     pytest worker shared the domain with them). ``launcher`` is checked after the prctl: a
-    launcher that died before it was set has no death left to signal."""
+    launcher that died before it was set has no death left to signal. The signal comes when
+    the starting *thread* ends, so a Graph's processes are started from a thread that outlives
+    them (the launchers' main thread, the monitor's restarts included)."""
 
     def setup() -> None:
         if own_group:
@@ -344,7 +346,7 @@ class Graph:
             names = [n for n, p in self.procs.items() if group is None or p.group == group]
         names = [n for n in names if n in self.procs]
         last = [n for n in last if n in names]
-        source = [n for n in source if n in names and n not in last]
+        source = set(source)
         first = [n for n in names if n not in last]
         codes: dict[str, int] = {}
         for batch in (first, last):
