@@ -39,9 +39,16 @@ multiset, not up to a stamp), so left out of the comparison of runs cut by --max
 GLOBAL = {"/diagnostics", "/rosout", "/parameter_events"}
 
 
+PATIENT = ("--set", "sim.lockstep_deadline=10")
+"""the lockstep waits out a scheduling stall: four graphs on the two cores at once (these two
+and the other worker's) once kept a step's commands 1.57 s, past the default 1 s, and a step
+taken without them is another run (docs/benchmarks.md, 2026-12-25); cross-talk is what this
+module looks for, and the deadline itself is tested in test_faults_graph"""
+
+
 def _start(out: Path, domain: int, ns: str, scenario: tuple[str, ...]) -> subprocess.Popen:
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-    argv = ["bash", str(SCRIPT), "--out", str(out), "--max-sim-time", SIM_S, *scenario]
+    argv = ["bash", str(SCRIPT), "--out", str(out), "--max-sim-time", SIM_S, *scenario, *PATIENT]
     argv += ["--namespace", ns]
     log = open(out.with_suffix(".log"), "w")  # noqa: SIM115 - closed by the child's end
     return subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, env=env, text=True)
