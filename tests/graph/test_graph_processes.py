@@ -314,3 +314,47 @@ def test_the_container_runs_its_nodes_with_their_own_lockstep_arguments():
 
     assert set(topology.CONTAINED) <= set(topology.LOCKSTEP_ARGS)
     assert {topology.LOCKSTEP_ARGS[n] for n in topology.CONTAINED} == {topology.CONTAINER_ARGS}
+
+
+def test_a_signal_while_a_process_starts_still_stops_it(tmp_path, monkeypatch):
+    """SIGTERM arriving after a child's fork but before the Graph holds it (it used to raise
+    there, so the Graph never stopped that child): it is raised once the start is done, and
+    the block's cleanup stops the child."""
+    popen, started = subprocess.Popen, []
+
+    def popen_then_sigterm(*args, **kw):
+        started.append(popen(*args, **kw))
+        signal.raise_signal(signal.SIGTERM)
+        return started[-1]
+
+    monkeypatch.setattr(gp.subprocess, "Popen", popen_then_sigterm)
+    try:
+        with pytest.raises(gp.Interrupted) as exc, gp.interrupt_on_signals():
+            with gp.Graph(tmp_path) as g:
+                g.start("late", [sys.executable, "-c", "import time; time.sleep(60)"])
+                pytest.fail("the start returned without raising the signal it saw")
+        assert exc.value.signum == signal.SIGTERM
+        assert started[0].poll() == -signal.SIGTERM
+        assert g["late"].returncode == -signal.SIGTERM
+    finally:
+        for p in started:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+
+
+def test_a_signal_while_the_graph_stops_does_not_cut_the_stop_short(tmp_path, monkeypatch):
+    """A second SIGTERM (or a Ctrl-C) while the Graph stops its processes: every one of them
+    is still stopped and reaped, then it is raised."""
+    terminate = gp.Graph._terminate
+
+    def terminate_then_sigint(self, p):
+        terminate(self, p)
+        signal.raise_signal(signal.SIGINT)
+
+    with pytest.raises(gp.Interrupted) as exc, gp.interrupt_on_signals():
+        with gp.Graph(tmp_path) as g:
+            kids = [_child(g, n) for n in ("a", "b", "c")]
+            monkeypatch.setattr(gp.Graph, "_terminate", terminate_then_sigint)
+    assert exc.value.signum == signal.SIGINT
+    assert [k.returncode for k in kids] == [0, 0, 0]

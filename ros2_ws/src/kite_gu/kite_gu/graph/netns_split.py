@@ -48,7 +48,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -63,6 +63,7 @@ from kite_gu.graph.processes import (
     join,
     node_command,
     python_command,
+    signals_deferred,
 )
 from kite_gu.ros import interface as itf
 
@@ -180,22 +181,6 @@ def _ip(*args: str, capture: bool = False) -> subprocess.CompletedProcess:
     )
 
 
-@contextlib.contextmanager
-def _signals_deferred() -> Iterator[None]:
-    """Within the block SIGINT and SIGTERM are only noted (a teardown must not be cut short);
-    after it the first one noted raises :class:`Interrupted`."""
-    noted: list[int] = []
-    sigs = (signal.SIGINT, signal.SIGTERM)
-    old = {s: signal.signal(s, lambda signum, _frame: noted.append(signum)) for s in sigs}
-    try:
-        yield
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
-    if noted:
-        raise Interrupted(noted[0])
-
-
 @dataclass
 class Net:
     """The two namespaces ``kgu<tag>``/``kctl<tag>`` joined by the veth ``kvg<tag>``/
@@ -273,7 +258,7 @@ class Net:
         ).returncode
 
     def delete(self) -> None:
-        with _signals_deferred():
+        with signals_deferred():  # a teardown must not be cut short
             for side in SIDES:
                 ns = self.ns[side]
                 if not self.exists(side):

@@ -21,6 +21,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -72,20 +73,57 @@ class Interrupted(Exception):
         return 128 + self.signum
 
 
+_deferred = {"depth": 0, "noted": []}
+"""the open :func:`signals_deferred` blocks (any thread) and the signals noted meanwhile"""
+_deferred_lock = threading.RLock()
+"""taken by those blocks and by the handler (which runs in the main thread, maybe inside one)"""
+
+
+def _interrupt(signum, _frame):
+    with _deferred_lock:
+        if _deferred["depth"]:
+            _deferred["noted"].append(signum)
+            return
+    raise Interrupted(signum)
+
+
 @contextlib.contextmanager
 def interrupt_on_signals() -> Iterator[None]:
     """Within the block, SIGINT and SIGTERM raise :class:`Interrupted` (so every ``finally``
-    and ``with`` cleans up); the previous handlers come back afterwards."""
-
-    def handler(signum, _frame):
-        raise Interrupted(signum)
-
-    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    and ``with`` cleans up), except within a :func:`signals_deferred` block; the previous
+    handlers come back afterwards. Main thread only (as ``signal.signal``)."""
+    old = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
         for s, h in old.items():
             signal.signal(s, h)
+
+
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Within the block (in any thread, nested or not) the SIGINT and SIGTERM that
+    :func:`interrupt_on_signals` turns into :class:`Interrupted` are only noted; when the
+    outermost block ends, the first one noted is raised: as :class:`Interrupted` in the main
+    thread, else sent again to this process (the main thread's handler raises it).
+
+    For what must not be cut short at an arbitrary bytecode: a process forked but not yet held
+    by its :class:`Graph` (which would then never stop it; seen as a flight's node outliving
+    its SIGTERMed launcher), a stop half done, a namespace teardown."""
+    with _deferred_lock:
+        _deferred["depth"] += 1
+    try:
+        yield
+    finally:
+        with _deferred_lock:
+            _deferred["depth"] -= 1
+            noted = _deferred["noted"] if _deferred["depth"] == 0 else []
+            pending = noted[0] if noted else None
+            noted.clear()
+        if pending is not None:
+            if threading.current_thread() is threading.main_thread():
+                raise Interrupted(pending)
+            signal.raise_signal(pending)
 
 
 ISOLATION = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")
@@ -220,8 +258,9 @@ class Graph:
             raise ValueError(f"a process named {name!r} was started already")
         log_path = None if self.logs is None else self.logs / f"{log or name}.log"
         p = Process(name, list(argv), log_path, group, list(prefix), dict(env) if env else None)
-        self._spawn(p, append=False)
-        self.procs[name] = p
+        with signals_deferred():  # held from its fork on
+            self._spawn(p, append=False)
+            self.procs[name] = p
         return p
 
     def start_node(
@@ -311,12 +350,15 @@ class Graph:
         p = self.procs[name]
         if p.running():
             raise RuntimeError(f"{name} (pid {p.pid}) is still running")
-        p.earlier.append(p.popen)
         base = p.argv
-        p.argv = [*base, *extra_args]
-        self._spawn(p, append=True)
-        p.argv = base
-        p.restarts += 1
+        with signals_deferred():  # held from its fork on
+            p.earlier.append(p.popen)
+            p.argv = [*base, *extra_args]
+            try:
+                self._spawn(p, append=True)
+            finally:
+                p.argv = base
+            p.restarts += 1
         return p
 
     # ----------------------------------------------------------------------- stopping
@@ -340,7 +382,8 @@ class Graph:
         samples it sent last are answered before the nodes answering them stop.
         ``names`` (default: every process, or those of ``group``) selects what to stop.
         Returns ``{name: exit code}`` of the stopped ones; a nonzero code other than the
-        SIGTERM one (-15) is reported through ``say`` with the log's path.
+        SIGTERM one (-15) is reported through ``say`` with the log's path. A SIGINT or
+        SIGTERM meanwhile is raised after the last one is reaped (:func:`signals_deferred`).
         """
         if names is None:
             names = [n for n, p in self.procs.items() if group is None or p.group == group]
@@ -349,17 +392,18 @@ class Graph:
         source = set(source)
         first = [n for n in names if n not in last]
         codes: dict[str, int] = {}
-        for batch in (first, last):
-            ahead = [n for n in batch if n in source]
-            for n in ahead:
-                self._terminate(self.procs[n])
-            if ahead and settle > 0.0:
-                time.sleep(settle)
-            for n in batch:
-                if n not in ahead:
+        with signals_deferred():  # a signal meanwhile is raised once all are reaped
+            for batch in (first, last):
+                ahead = [n for n in batch if n in source]
+                for n in ahead:
                     self._terminate(self.procs[n])
-            for n in batch:
-                codes[n] = self._reap(self.procs[n], timeout)
+                if ahead and settle > 0.0:
+                    time.sleep(settle)
+                for n in batch:
+                    if n not in ahead:
+                        self._terminate(self.procs[n])
+                for n in batch:
+                    codes[n] = self._reap(self.procs[n], timeout)
         return codes
 
     def _terminate(self, p: Process) -> None:
