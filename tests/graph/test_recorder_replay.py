@@ -31,7 +31,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock
 from rosutil import NodeProcess, isolated_env, new_domain
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import Float64, String
 
 from kite_gu import bag
 from kite_gu.ros import interface as itf
@@ -51,7 +51,7 @@ def _domain() -> int:
 
 
 N = 200  # steps published per topic
-NSTALL = 900  # clocks published while a recorder is stopped (above depth 10, below 1000)
+NSTALL = 900  # messages published while a recorder is stopped (above depth 10, below 1000)
 DT = 0.01  # [s] sim time between steps
 DT_NS = 10_000_000
 DEEP = QoSProfile(
@@ -341,22 +341,36 @@ def test_killed_recorder_bag_is_recovered_up_to_its_last_chunk(ros, tmp_path):
     assert again.returncode == 2 and "exists already" in again.stderr
 
 
-def test_a_stalled_recorder_loses_no_clock(ros, tmp_path):
-    """/clock as sim_node publishes it (``interface.CLOCK_QOS``) keeps what a reader has not
-    taken yet: a recorder stopped while 900 steps go by records all 900 once it runs again
-    (at the old depth 10 it does not: fewer than 900 reach the disk within 20 s).
-    With the writer's history at depth 10 a lagging recorder lost up to 201 in a row (two
-    graphs flown at once on the two cores, tests/graph/test_namespaces.py)."""
-    n = ros.node("pub_c")
-    clock = n.create_publisher(Clock, itf.CLOCK, itf.CLOCK_QOS)
+STALLED = {
+    "clock": (itf.CLOCK, Clock, itf.CLOCK_QOS, lambda k: clock_msg((k + 1) * DT)),
+    "reel_in_speed": (itf.REEL_IN_SPEED, Float64, itf.CHANGES_QOS, lambda k: Float64(data=k + 1.0)),
+}
+VALUE = {"clock": lambda m: itf.stamp_ns(m.clock), "reel_in_speed": lambda m: m.data}
+"""what a stalled recorder must still record in full: a stream (/clock) and a latched topic
+whose every change is recorded, each published with the QoS of its graph publisher"""
+
+
+@pytest.mark.parametrize("kind", list(STALLED))
+def test_a_stalled_recorder_loses_nothing(ros, tmp_path, kind):
+    """/clock as sim_node publishes it (``interface.CLOCK_QOS``) and a reel-in value as the
+    controller publishes it (``interface.CHANGES_QOS``) keep what a reader has not taken yet: a
+    recorder stopped while 900 messages go by records all 900 once it runs again (at the old
+    depths, 10 and 1, it does not: fewer than 900 reach the disk within 20 s).
+    With the clock writer's history at depth 10 a lagging recorder lost up to 201 in a row (two
+    graphs flown at once on the two cores, tests/graph/test_namespaces.py); with the reel-in
+    writers' at depth 1, 77 of 354 changes (the graph tests beside a busy loop)."""
+    topic, cls, qos, message = STALLED[kind]
+    n = ros.node(f"pub_{kind}")
+    pub = n.create_publisher(cls, topic, qos)
     diag = Diagnostics(n)
     out = tmp_path / "bag_c"
+    tag = f"rec_{kind}"
     rec = ros.start(
-        "recorder_node", f"output:={out}", "chunk_period:=0.1", "topics:=[/clock]", tag="rec_c"
+        "recorder_node", f"output:={out}", "chunk_period:=0.1", f"topics:=[{topic}]", tag=tag
     )
     try:
         wait_for(
-            lambda: clock.get_subscription_count() or rec.poll() is not None,
+            lambda: pub.get_subscription_count() or rec.poll() is not None,
             30.0,
             "the recorder to subscribe",
         )
@@ -364,17 +378,16 @@ def test_a_stalled_recorder_loses_no_clock(ros, tmp_path):
         os.kill(rec.pid, signal.SIGSTOP)
         try:
             for k in range(NSTALL):
-                clock.publish(clock_msg((k + 1) * DT))
+                pub.publish(message(k))
         finally:
             os.kill(rec.pid, signal.SIGCONT)
-        wait_for(lambda: diag.get("rec_c", "flushed", 0) >= NSTALL, 20.0, "every clock on disk")
+        wait_for(lambda: diag.get(tag, "flushed", 0) >= NSTALL, 20.0, f"every {kind} on disk")
         assert ros.finish(rec) == 0, ros.output(rec)
     finally:
         ros.drop(n)
-    data = bag.read_bag(out)
-    assert [itf.stamp_ns(m.clock) for _, m in data[itf.CLOCK]] == [
-        (k + 1) * DT_NS for k in range(NSTALL)
-    ]
+    value = VALUE[kind]
+    got = [value(m) for _, m in bag.read_bag(out)[topic]]
+    assert got == [value(message(k)) for k in range(NSTALL)]
 
 
 # -------------------------------------------------------------------------------- (c) replay

@@ -101,10 +101,10 @@ class ControllerNode(KiteNode):
         )
         self.pub_phase = self.create_publisher(String, itf.relative(itf.PHASE), itf.LATCHED_QOS)
         self.pub_scale = self.create_publisher(
-            Float64, itf.relative(itf.REEL_IN_SCALE), itf.LATCHED_QOS
+            Float64, itf.relative(itf.REEL_IN_SCALE), itf.CHANGES_QOS
         )
         self.pub_speed = self.create_publisher(
-            Float64, itf.relative(itf.REEL_IN_SPEED), itf.LATCHED_QOS
+            Float64, itf.relative(itf.REEL_IN_SPEED), itf.CHANGES_QOS
         )
         self._scale = latched.Latch(latched.scale_changed)
         self._speed = latched.Latch(latched.speed_changed)

@@ -315,6 +315,18 @@ LATCHED_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
+#: Latched values that may change every step and whose every change is recorded (the reel-in
+#: scale and speed): transient local, the writer keeping its last 1000 changes as the streams
+#: keep their samples. At depth 1 a change the next one replaced before a lagging reader had it
+#: was gone from the writer's history, where no retransmission brings it back (the recorder lost
+#: 77 of 354 reel-in speed changes so, the graph tests beside a busy loop, 2026-12-25). A late
+#: joiner is sent the changes kept, oldest first: a depth-1 reader ends with the newest.
+CHANGES_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1000,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 #: The live view's markers: reliable, the newest arrays kept for a viewer that joins late.
 VIZ_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,

@@ -1,11 +1,11 @@
 """When the controller publishes its latched reel-in values (the one definition).
 
 ``controller_node`` publishes ``/controller/reel_in_scale`` and ``/controller/reel_in_speed``
-(latched, depth 1) only when the value changes, and puts both into every step's
-``/controller/state`` too. The same rule applied to the recorded states therefore gives every
-change the controller published, which is how a bag is checked for a lost change
-(:mod:`kite_gu.analysis.completeness`): a change lost from a depth-1 writer's history cannot be
-recovered by any reader, so nothing else would show it.
+(latched, the writer keeping its last 1000 changes: ``interface.CHANGES_QOS``) only when the
+value changes, and puts both into every step's ``/controller/state`` too. The same rule applied
+to the recorded states therefore gives every change the controller published, which is how a
+bag is checked for a lost change (:mod:`kite_gu.analysis.completeness`): a change gone from
+the writer's history cannot be recovered by any reader, so nothing else would show it.
 
 Plain Python, no rclpy.
 """
