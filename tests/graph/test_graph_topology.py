@@ -111,3 +111,43 @@ def test_the_view_reads_no_truth():
     """viz_node draws from the ground unit's topics only, never the simulator's /sim/*."""
     assert topology.SUBSCRIBES["viz_node"]
     assert not [t for t in topology.SUBSCRIBES["viz_node"] if t.startswith("/sim/")]
+
+
+def test_matches_are_each_writers_subscriptions():
+    """Each publisher of a linked topic must match every subscription of the started nodes,
+    plus the extra ones (probes); topics nobody started subscribes are not waited on."""
+    m = topology.matches(
+        ["recorder_node", "controller_node", "estimator_node", "viz_node"],
+        extra={"/gu/steering_cmd": 2},
+    )
+    assert m["estimator_node"]["/estimator/estimate"] == 2  # recorder, viz
+    assert m["controller_node"]["/controller/phase"] == 3  # estimator, viz, recorder
+    assert m["controller_node"]["/gu/steering_cmd"] == 3  # recorder and the two extra
+    assert m["viz_node"] == {"/viz/markers": 1, "/diagnostics": 1}
+    assert m["recorder_node"] == {"/diagnostics": 1}
+    assert "/estimator/estimate" not in topology.matches(["estimator_node"]).get(
+        "estimator_node", {}
+    )
+
+
+def test_the_observer_waits_for_the_writers_matches(tmp_path, ros_env):
+    """A node reports its writers' matched subscriptions on /diagnostics as they change, and
+    the observer waits on them: the estimate's writer with no subscription is named as not
+    matched, then matched once one is made (the graph showing a subscription is not enough:
+    the writer sends to it only once it has matched it)."""
+    from sensor_msgs.msg import JointState
+
+    from kite_gu.graph.observe import NotConnected
+
+    want = {"estimator_node": {"/estimator/estimate": 1}}
+    with Graph(tmp_path / "logs", env=ros_env) as g, Observer("matched_test") as obs:
+        g.start_node("estimator_node")
+        with pytest.raises(NotConnected, match="estimator_node /estimator/estimate"):
+            obs.wait_for({itf.DIAGNOSTICS: (1, 1)}, 5.0, want)
+        assert obs.unmatched(want) == {
+            "estimator_node /estimator/estimate": "matched subscriptions 0/1"
+        }
+        obs.node.create_subscription(JointState, "/estimator/estimate", lambda _m: None, 10)
+        obs.wait_for({}, 30.0, want)
+        assert obs.unmatched(want) == {}
+        assert set(g.stop().values()) <= {0, -15}

@@ -5,7 +5,10 @@
 (the command form runs inside a network namespace, where the launcher's own participant would
 not see the nodes). The wanted counts come from :mod:`kite_gu.graph.topology`: every topic
 with a publisher and a subscriber among the named nodes must show at least that many of each
-(both sides of discovery). Exit 0 when connected, 1 after the timeout naming what is missing.
+(both sides of discovery), and each of those publishers must report, on ``/diagnostics``,
+that its writer has matched at least that many subscriptions (:func:`topology.matches`; a
+subscription both sides have discovered is not yet one the writer sends to). Exit 0 when
+connected, 1 after the timeout naming what is missing.
 """
 
 from __future__ import annotations
@@ -17,10 +20,12 @@ from collections.abc import Iterable, Mapping
 
 from kite_gu.graph import topology
 from kite_gu.ros import interface as itf
+from kite_gu.ros.vocab import matched_key
 
 
 class NotConnected(RuntimeError):
-    """The graph did not connect in time; ``missing`` is ``{topic: (pubs, subs) seen/wanted}``."""
+    """The graph did not connect in time; ``missing`` is ``{topic or "node topic": what was
+    seen / wanted}``."""
 
     def __init__(self, missing: Mapping[str, str], timeout: float):
         self.missing = dict(missing)
@@ -39,6 +44,15 @@ class Observer:
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node(name, context=self.context)
+        self.reported: dict[str, dict[str, str]] = {}
+        """status name -> the values of its latest ``/diagnostics`` status"""
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        self.node.create_subscription(DiagnosticArray, itf.DIAGNOSTICS, self._on_diagnostics, 100)
+
+    def _on_diagnostics(self, msg) -> None:
+        for st in msg.status:
+            self.reported[st.name] = {kv.key: kv.value for kv in st.values}
 
     def counts(self, topic: str) -> tuple[int, int]:
         return self.node.count_publishers(topic), self.node.count_subscribers(topic)
@@ -51,8 +65,28 @@ class Observer:
                 out[t] = f"publishers {cp}/{p}, subscribers {cs}/{s}"
         return out
 
-    def wait_for(self, want: Mapping[str, tuple[int, int]], timeout: float) -> None:
-        """Until every topic of ``want`` has at least its (publishers, subscribers)."""
+    def unmatched(self, want: Mapping[str, Mapping[str, int]], namespace: str = "/") -> dict:
+        """What of ``want`` (:func:`topology.matches`) the nodes under ``namespace`` have not
+        reported matched yet: ``{"node topic": "matched subscriptions seen/wanted"}``."""
+        out = {}
+        for node, topics in want.items():
+            values = self.reported.get(itf.status_name(node, namespace), {})
+            for t, n in topics.items():
+                q = itf.qualified(t, namespace)
+                seen = values.get(matched_key(q))
+                if seen is None or int(seen) < n:
+                    out[f"{node} {q}"] = f"matched subscriptions {seen or '?'}/{n}"
+        return out
+
+    def wait_for(
+        self,
+        want: Mapping[str, tuple[int, int]],
+        timeout: float,
+        matched: Mapping[str, Mapping[str, int]] | None = None,
+        namespace: str = "/",
+    ) -> None:
+        """Until every topic of ``want`` has at least its (publishers, subscribers) and every
+        publisher of ``matched`` (:meth:`unmatched`) has matched its subscriptions."""
         from rclpy.executors import SingleThreadedExecutor
 
         ex = SingleThreadedExecutor(context=self.context)
@@ -61,6 +95,8 @@ class Observer:
         try:
             while True:
                 missing = self.missing(want)
+                if not missing and matched:
+                    missing = self.unmatched(matched, namespace)
                 if not missing:
                     return
                 if time.monotonic() > end:
@@ -80,14 +116,20 @@ class Observer:
     ) -> None:
         """Until the links among ``nodes`` (:func:`topology.links`, ``subscribes`` replacing
         a node's subscriptions) of the ground unit under ``namespace`` plus ``extra`` (graph
-        names) are seen."""
+        names) are seen, and matched by their publishers (:func:`topology.matches`)."""
+        nodes = list(nodes)
         want = {
             itf.qualified(t, namespace): n for t, n in topology.links(nodes, subscribes).items()
         }
+        ours = {itf.qualified(t, namespace): t for ts in topology.PUBLISHES.values() for t in ts}
+        more = {}  # the extra subscriptions of the nodes' topics, by contract name
         for t, (p, s) in (extra or {}).items():
             p0, s0 = want.get(t, (0, 0))
             want[t] = (p0 + p, s0 + s)
-        self.wait_for(want, timeout)
+            if t in ours:
+                more[ours[t]] = s
+        matched = topology.matches(nodes, subscribes, more)
+        self.wait_for(want, timeout, matched, namespace)
 
     def close(self) -> None:
         self.node.destroy_node()

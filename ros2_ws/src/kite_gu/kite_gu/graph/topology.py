@@ -202,3 +202,24 @@ def links(
     """The topics with both a publisher and a subscriber among ``nodes`` and their counts:
     what must be discovered on both sides before data may flow."""
     return {t: (p, s) for t, (p, s) in wanted(nodes, None, subscribes).items() if p and s}
+
+
+def matches(
+    nodes: Iterable[str],
+    subscribes: Mapping[str, Iterable[str]] | None = None,
+    extra: Mapping[str, int] | None = None,
+) -> dict[str, dict[str, int]]:
+    """``{node: {topic: subscriptions}}``: for each publisher among ``nodes`` of a topic of
+    :func:`links`, how many subscriptions its writer must have matched, those of ``nodes``
+    plus ``extra`` (``{topic: subscriptions}``, e.g. probes). Discovery on both sides
+    (:func:`links`) is not yet a match: the writer sends to a subscription only once it has
+    matched it, which its node reports (``kite_gu.ros.vocab.matched_key``)."""
+    nodes = list(nodes)
+    linked = links(nodes, subscribes)
+    extra = dict(extra or {})
+    out: dict[str, dict[str, int]] = {}
+    for n in nodes:
+        for t in PUBLISHES[n]:
+            if t in linked or extra.get(t):
+                out.setdefault(n, {})[t] = linked.get(t, (0, 0))[1] + extra.get(t, 0)
+    return out

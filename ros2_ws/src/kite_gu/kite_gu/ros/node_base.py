@@ -30,6 +30,7 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -39,7 +40,7 @@ from kite_gu.core.params import SystemParams, load_params, replace_path, to_mapp
 
 from . import interface as itf
 from . import spin
-from .vocab import ERROR, OK, topic_key
+from .vocab import ERROR, OK, matched_key, topic_key
 
 
 def default_config_path() -> str:
@@ -253,6 +254,29 @@ class KiteNode(Node):
     def diagnostic_values(self) -> dict[str, Any]:
         return {}
 
+    def create_publisher(self, msg_type, topic, qos_profile, **kw):
+        """rclpy's, with a matched-event callback: when the subscriptions this publisher has
+        matched change, the node's diagnostics go out at once, with each publisher's count
+        (:func:`kite_gu.ros.vocab.matched_key`). The launcher waits on those counts before a
+        run starts (``kite_gu.graph.observe``): a subscription the graph shows is not yet one
+        a writer sends to (a viewer matched 0.65 s after the graph showed it missed the first
+        4 s of estimates, 2026-12-25)."""
+        if kw.get("event_callbacks") is None:
+            kw["event_callbacks"] = PublisherEventCallbacks(matched=self._on_matched)
+        return super().create_publisher(msg_type, topic, qos_profile, **kw)
+
+    def _on_matched(self, _status) -> None:
+        if getattr(self, "_diag_pub", None) is not None:
+            self._publish_diagnostics()
+
+    def matched(self) -> dict[str, int]:
+        """``{diagnostic key: subscriptions matched}`` of this node's publishers."""
+        return {
+            matched_key(p.topic_name): p.get_subscription_count()
+            for p in self.publishers
+            if p.topic_name != "/parameter_events"
+        }
+
     def _publish_diagnostics(self) -> None:
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
@@ -264,6 +288,7 @@ class KiteNode(Node):
         )
         values = dict(self.counters)
         values.update(self.diagnostic_values())
+        values.update(self.matched())
         st.values = [KeyValue(key=k, value=_fmt(v)) for k, v in values.items()]
         arr.status = [st]
         self._diag_pub.publish(arr)

@@ -58,6 +58,18 @@ if tuple(p.value for p in Phase) != ctl.PHASES:  # pragma: no cover - a core cha
     raise ImportError("kite_gu.ros.vocab.Phase is out of step with kite_gu.core.control.PHASES")
 
 
+MATCHED = "matched_subscribers"
+"""the diagnostic key prefix of the subscriptions a node's publisher of a topic has matched
+(:func:`matched_key`)"""
+
+
+def matched_key(topic: str) -> str:
+    """The diagnostic key of how many subscriptions the node's publisher of the fully
+    qualified ``topic`` has matched: the writer's own count, which the launcher waits on
+    (``kite_gu.graph.observe``)."""
+    return topic_key(MATCHED, topic)
+
+
 def topic_key(prefix: str, topic: str) -> str:
     """A snake_case diagnostic key for a value about ``topic``: ``prefix_gu_drums``."""
     return f"{prefix}_{topic.strip('/').replace('/', '_')}"
