@@ -7,7 +7,7 @@
 The steps, in order: options (:func:`parser`, :func:`resolve`), the run's directory with
 ``params.yaml``; the recorder, then the estimator, controller and reeling nodes (or one
 container of the three) and sim_node, all starting together; wait until the graph is
-connected (:mod:`kite_gu.graph.topology`, both sides of discovery); the
+connected (:mod:`kite_gu.graph.topology`, both sides of discovery and the writers' matches); the
 :class:`~kite_gu.graph.monitor.Monitor` until the cycles are done (carrying out the process
 faults on the processes); every node stopped at once, then the recorder; the bag's metrics.
 sim_node takes its first step only once its subscribers, the command publishers and every

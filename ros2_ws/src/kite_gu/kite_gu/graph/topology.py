@@ -2,8 +2,9 @@
 
 The graph is connected when, for every topic, each started node that subscribes it is seen as
 a subscriber and each started node that publishes it is seen as a publisher (both sides of
-discovery, counted from an observer's participant). ``tests/graph/test_topology.py`` checks
-these tables against the endpoints the running nodes actually create.
+discovery, counted from an observer's participant), and each of those publishers has matched
+the subscriptions (:func:`matches`, as the nodes report it). ``tests/graph/test_graph_topology.py``
+checks these tables against the endpoints the running nodes actually create.
 """
 
 from __future__ import annotations
