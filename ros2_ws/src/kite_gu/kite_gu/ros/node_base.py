@@ -259,8 +259,8 @@ class KiteNode(Node):
         matched change, the node's diagnostics go out at once, with each publisher's count
         (:func:`kite_gu.ros.vocab.matched_key`). The launcher waits on those counts before a
         run starts (``kite_gu.graph.observe``): a subscription the graph shows is not yet one
-        a writer sends to (a viewer matched 0.65 s after the graph showed it missed the first
-        4 s of estimates, 2026-12-25)."""
+        a writer sends to (a viewer whose subscription the estimator's writer matched 0.65 s
+        after the graph showed it missed the first 4 s of estimates, 2026-12-25)."""
         if kw.get("event_callbacks") is None:
             kw["event_callbacks"] = PublisherEventCallbacks(matched=self._on_matched)
         return super().create_publisher(msg_type, topic, qos_profile, **kw)
