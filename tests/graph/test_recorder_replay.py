@@ -342,12 +342,24 @@ def test_killed_recorder_bag_is_recovered_up_to_its_last_chunk(ros, tmp_path):
 
 
 STALLED = {
-    "clock": (itf.CLOCK, Clock, itf.CLOCK_QOS, lambda k: clock_msg((k + 1) * DT)),
-    "reel_in_speed": (itf.REEL_IN_SPEED, Float64, itf.CHANGES_QOS, lambda k: Float64(data=k + 1.0)),
+    "clock": (
+        itf.CLOCK,
+        Clock,
+        itf.CLOCK_QOS,
+        lambda k: clock_msg((k + 1) * DT),
+        lambda m: itf.stamp_ns(m.clock),
+    ),
+    "reel_in_speed": (
+        itf.REEL_IN_SPEED,
+        Float64,
+        itf.CHANGES_QOS,
+        lambda k: Float64(data=k + 1.0),
+        lambda m: m.data,
+    ),
 }
-VALUE = {"clock": lambda m: itf.stamp_ns(m.clock), "reel_in_speed": lambda m: m.data}
 """what a stalled recorder must still record in full: a stream (/clock) and a latched topic
-whose every change is recorded, each published with the QoS of its graph publisher"""
+whose every change is recorded, each published with the QoS of its graph publisher: topic,
+type, QoS, the k-th message, the value compared (of a published or a recorded message)"""
 
 
 @pytest.mark.parametrize("kind", list(STALLED))
@@ -359,7 +371,7 @@ def test_a_stalled_recorder_loses_nothing(ros, tmp_path, kind):
     With the clock writer's history at depth 10 a lagging recorder lost up to 201 in a row (two
     graphs flown at once on the two cores, tests/graph/test_namespaces.py); with the reel-in
     writers' at depth 1, 77 of 354 changes (the graph tests beside a busy loop)."""
-    topic, cls, qos, message = STALLED[kind]
+    topic, cls, qos, message, value = STALLED[kind]
     n = ros.node(f"pub_{kind}")
     pub = n.create_publisher(cls, topic, qos)
     diag = Diagnostics(n)
@@ -385,7 +397,6 @@ def test_a_stalled_recorder_loses_nothing(ros, tmp_path, kind):
         assert ros.finish(rec) == 0, ros.output(rec)
     finally:
         ros.drop(n)
-    value = VALUE[kind]
     got = [value(m) for _, m in bag.read_bag(out)[topic]]
     assert got == [value(message(k)) for k in range(NSTALL)]
 

@@ -121,13 +121,11 @@ class Observer:
         want = {
             itf.qualified(t, namespace): n for t, n in topology.links(nodes, subscribes).items()
         }
-        ours = {itf.qualified(t, namespace): t for ts in topology.PUBLISHES.values() for t in ts}
-        more = {}  # the extra subscriptions of the nodes' topics, by contract name
+        more = {}  # the extra subscriptions, by contract name
         for t, (p, s) in (extra or {}).items():
             p0, s0 = want.get(t, (0, 0))
             want[t] = (p0 + p, s0 + s)
-            if t in ours:
-                more[ours[t]] = s
+            more[itf.local_name(t, namespace)] = s
         matched = topology.matches(nodes, subscribes, more)
         self.wait_for(want, timeout, matched, namespace)
 

@@ -117,9 +117,10 @@ def signals_deferred() -> Iterator[None]:
     finally:
         with _deferred_lock:
             _deferred["depth"] -= 1
-            noted = _deferred["noted"] if _deferred["depth"] == 0 else []
-            pending = noted[0] if noted else None
-            noted.clear()
+            noted = _deferred["noted"]
+            pending = noted[0] if noted and _deferred["depth"] == 0 else None
+            if pending is not None:
+                noted.clear()
         if pending is not None:
             if threading.current_thread() is threading.main_thread():
                 raise Interrupted(pending)
