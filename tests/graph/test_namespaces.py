@@ -39,11 +39,22 @@ multiset, not up to a stamp), so left out of the comparison of runs cut by --max
 GLOBAL = {"/diagnostics", "/rosout", "/parameter_events"}
 
 
-PATIENT = ("--set", "sim.lockstep_deadline=10")
-"""the lockstep waits out a scheduling stall: four graphs on the two cores at once (these two
-and the other worker's) once kept a step's commands 1.57 s, past the default 1 s, and a step
-taken without them is another run (docs/benchmarks.md, 2026-12-25); cross-talk is what this
-module looks for, and the deadline itself is tested in test_faults_graph"""
+WALL_FALLBACKS = (
+    "sim.lockstep_deadline",
+    "estimator.sync_timeout_wall",
+    "estimator.controller_wait_wall",
+    "estimator.input_timeout_wall",
+    "control.supervisor.input_timeout_wall",
+    "control.reeling.controller_wait_wall",
+)
+"""every wall-clock wait after which a node goes on without an input (docs/parameters.md)"""
+PATIENT = tuple(a for name in WALL_FALLBACKS for a in ("--set", f"{name}=10"))
+"""each of them waits out a scheduling stall: four graphs on the two cores at once (these two
+and the other worker's) once kept a step's commands 1.57 s, past the 1 s lockstep deadline,
+and once stalled a unit 1.16 s, past the controller's 1 s input watchdog, which then steered
+neutral; a step taken without its inputs is another run (docs/benchmarks.md, 2026-12-25).
+Cross-talk is what this module looks for; the fallbacks have their own tests
+(test_faults_graph and the nodes' tests)."""
 
 
 def _start(out: Path, domain: int, ns: str, scenario: tuple[str, ...]) -> subprocess.Popen:
