@@ -57,6 +57,8 @@ def test_sensor_dropout_killed_controller_and_stopped_estimator(tmp_path):
     assert (
         "SIGKILL to controller_node" in proc.stderr and "restarted controller_node" in proc.stderr
     )
+    # a run that kills a node flies over loopback UDP (--transport auto, docs/faults.md)
+    assert "the nodes' transport: udp (a node is killed" in proc.stderr
     assert "SIGSTOP to estimator_node" in proc.stderr and "SIGCONT" in proc.stderr
     ctl_log = (out / "logs" / "controller_node.log").read_text()
     assert "resuming in phase traction" in ctl_log

@@ -358,3 +358,61 @@ def test_a_signal_while_the_graph_stops_does_not_cut_the_stop_short(tmp_path, mo
             monkeypatch.setattr(gp.Graph, "_terminate", terminate_then_sigint)
     assert exc.value.signum == signal.SIGINT
     assert [k.returncode for k in kids] == [0, 0, 0]
+
+
+# ------------------------------------------------------------------------- the transports
+def test_auto_takes_udp_exactly_when_a_node_is_killed():
+    assert gp.resolve_transport("auto", kills=True) == "udp"
+    assert gp.resolve_transport("auto", kills=False) == "shm"
+    for t in ("shm", "udp"):
+        assert gp.resolve_transport(t, kills=True) == t
+        assert gp.resolve_transport(t, kills=False) == t
+    with pytest.raises(ValueError, match="expected one of auto, shm, udp, got 'tcp'"):
+        gp.resolve_transport("tcp", kills=False)
+
+
+def test_the_udp_transport_is_the_loopback_profile_without_shared_memory():
+    """``udp``: the rmw takes the profile as it is (SYSTEM_DEFAULT: under LOCALHOST it would
+    add its shared memory), and the profile has one transport, UDPv4 on 127.0.0.1, no
+    built-in ones (shared memory among them), unicast discovery to 127.0.0.1 only."""
+    import xml.etree.ElementTree as ET
+
+    env = gp.isolated_env(7, env={}, transport="udp")
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
+    assert env["ROS_DOMAIN_ID"] == "7"
+    ns = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    root = ET.parse(env[gp.PROFILE_VAR]).getroot()
+    (desc,) = root.findall("p:transport_descriptors/p:transport_descriptor", ns)
+    assert desc.findtext("p:type", namespaces=ns) == "UDPv4"
+    assert [a.text for a in desc.findall("p:interfaceWhiteList/p:address", ns)] == ["127.0.0.1"]
+    (part,) = root.findall("p:participant", ns)
+    assert part.get("is_default_profile") == "true"
+    rtps = part.find("p:rtps", ns)
+    assert rtps.findtext("p:useBuiltinTransports", namespaces=ns) == "false"
+    assert [t.text for t in rtps.findall("p:userTransports/p:transport_id", ns)] == [
+        desc.findtext("p:transport_id", namespaces=ns)
+    ]
+    peers = rtps.findall("p:builtin/p:initialPeersList/p:locator/p:udpv4/p:address", ns)
+    assert [a.text for a in peers] == ["127.0.0.1"]
+    assert rtps.find("p:builtin/p:metatrafficMulticastLocatorList", ns) is None
+
+    shm = gp.isolated_env(7, env={gp.PROFILE_VAR: "/some/own.xml"}, transport="shm")
+    assert shm["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    assert shm[gp.PROFILE_VAR] == "/some/own.xml"  # shm leaves the user's profile alone
+
+
+def test_the_udp_transport_refuses_a_profile_of_the_users_own():
+    with pytest.raises(ValueError, match=r"names /some/own\.xml: merge the two profiles"):
+        gp.isolated_env(7, env={gp.PROFILE_VAR: "/some/own.xml"}, transport="udp")
+    same = gp.isolated_env(7, env={}, transport="udp")
+    assert gp.isolated_env(7, env=same, transport="udp") == same  # its own again: fine
+
+
+def test_the_launchers_participants_keep_to_localhost_whatever_the_transport(monkeypatch):
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET")
+    monkeypatch.setenv("ROS_DOMAIN_ID", "1")
+    monkeypatch.delenv(gp.PROFILE_VAR, raising=False)
+    gp.join(gp.isolated_env(9, env={}, transport="udp"))
+    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    assert os.environ["ROS_DOMAIN_ID"] == "9"
+    assert gp.PROFILE_VAR not in os.environ  # the nodes' profile stays theirs

@@ -35,12 +35,15 @@ from kite_gu.graph import rundir, topology
 from kite_gu.graph.monitor import Monitor, ProcessFaults, Progress
 from kite_gu.graph.observe import NotConnected, Observer
 from kite_gu.graph.processes import (
+    AUTO,
+    TRANSPORTS,
     Graph,
     Interrupted,
     interrupt_on_signals,
     isolated_env,
     join,
     python_command,
+    resolve_transport,
 )
 from kite_gu.ros import interface as itf
 
@@ -157,6 +160,15 @@ def parser() -> argparse.ArgumentParser:
         "RLIMIT_RTPRIO of N+1 (ulimit -r); default: normal scheduling",
     )
     g.add_argument(
+        "--transport",
+        choices=TRANSPORTS,
+        default=AUTO,
+        help="the nodes' DDS transport: shm, the rmw's for discovery on this machine (shared "
+        "memory, UDPv4); udp, UDPv4 on 127.0.0.1 only (config/fastdds_loopback_udp.xml); "
+        "auto (default): udp when a node is killed (a kill: fault), whose shared memory can "
+        "leave a peer deaf for good (docs/faults.md), else shm",
+    )
+    g.add_argument(
         "--max-sim-time",
         type=_positive_seconds,
         metavar="S",
@@ -195,6 +207,11 @@ def resolve(args: argparse.Namespace) -> tuple[scenario.Scenario, Path]:
             f"--compose: process faults ({sc.process_faults[0].text()}) need the nodes as "
             "separate processes"
         )
+    kills = any(f.kind == "kill" for f in sc.process_faults)
+    try:
+        isolated_env(transport=resolve_transport(args.transport, kills))
+    except ValueError as exc:
+        raise ConfigError(f"--transport: {exc}") from None
     out = rundir.output_dir(args.out, args.default_out, "bag")
     return scenario.Scenario(params, sc.process_faults, sc.schedule), out
 
@@ -238,6 +255,9 @@ class Options:
     rt_priority: int | None = None
     """SCHED_FIFO priority of the control path (checked: :func:`topology.check_realtime`;
     :func:`topology.realtime_prefix`); ``None``: normal scheduling"""
+    transport: str = AUTO
+    """the node processes' DDS transport, one of :data:`kite_gu.graph.processes.TRANSPORTS`
+    (``auto``: :func:`kite_gu.graph.processes.resolve_transport` with the run's faults)"""
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> Options:
@@ -252,6 +272,7 @@ class Options:
             foxglove_port=args.foxglove_port if args.foxglove else None,
             namespace=args.namespace,
             rt_priority=args.rt_priority,
+            transport=args.transport,
         )
 
     def control_prefix(self) -> list[str]:
@@ -360,7 +381,9 @@ def run(
     ``on_progress`` gets the monitor's progress at each phase change, ``on_tick`` the
     :class:`Graph` about every 0.1 s (e.g. to sample the processes' memory); ``say`` takes
     the launcher's and the monitor's lines (default: stderr). Raises ``ConfigError`` when
-    ``opts.rt_priority`` cannot be had here (:func:`topology.check_realtime`).
+    ``opts.rt_priority`` cannot be had here (:func:`topology.check_realtime`) or the
+    environment's own Fast DDS profile conflicts with the transport
+    (:func:`kite_gu.graph.processes.transport_env`).
     """
     own = say  # the caller's for every line; else only the launcher's lines get a prefix
     say = say or _say
@@ -368,8 +391,16 @@ def run(
         raise ConfigError(f"rt_priority: {why}")  # before any process starts
     p = sc.params
     cycles = p.control.supervisor.cycles
-    env = isolated_env(env=env)
+    kills = any(f.kind == "kill" for f in sc.process_faults)
+    transport = resolve_transport(opts.transport, kills)
+    try:
+        env = isolated_env(env=env, transport=transport)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
     join(env)
+    if transport != resolve_transport(AUTO, False):
+        why = " (a node is killed: docs/faults.md)" if opts.transport == AUTO else ""
+        say(f"the nodes' transport: {transport}{why}")
     if sc.schedule is not None:
         # the reel-in tables of the schedule's points (seconds each when not cached): solved
         # here, so the controller reads them from the disk cache at its start

@@ -130,10 +130,74 @@ def signals_deferred() -> Iterator[None]:
 ISOLATION = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")
 """what keeps a run's DDS traffic to itself: discovery on this machine, a domain of its own"""
 
+SHM = "shm"
+UDP = "udp"
+AUTO = "auto"
+TRANSPORTS = (AUTO, SHM, UDP)
+"""the node processes' transports: ``shm``, what the rmw sets up for discovery on this machine
+(``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``: shared memory, and UDPv4 for discovery and as
+the fallback); ``udp``, UDPv4 on 127.0.0.1 only, no shared memory (the Fast DDS profile
+``config/fastdds_loopback_udp.xml``, :func:`transport_env`); ``auto``, ``udp`` for a run that
+kills a node (:func:`resolve_transport`), else ``shm``. Why ``udp`` then: Fast DDS 2.14's shared
+memory can stop delivering to a process for good once a peer that was writing to it is
+SIGKILLed (docs/faults.md, "A killed node and the shared-memory transport")."""
 
-def isolated_env(domain: int | None = None, env: Mapping[str, str] | None = None) -> dict:
+PROFILE_VAR = "FASTRTPS_DEFAULT_PROFILES_FILE"
+LOOPBACK_UDP_PROFILE = "fastdds_loopback_udp.xml"
+"""the profile of the ``udp`` transport, in the package's ``share/kite_gu/config``"""
+
+
+def resolve_transport(transport: str, kills: bool) -> str:
+    """``shm`` or ``udp`` for ``transport`` (one of :data:`TRANSPORTS`); ``kills``: the run
+    SIGKILLs a node (a ``kill:`` process fault). Raises ``ValueError`` on another name."""
+    if transport not in TRANSPORTS:
+        raise ValueError(f"transport: expected one of {', '.join(TRANSPORTS)}, got {transport!r}")
+    if transport == AUTO:
+        return UDP if kills else SHM
+    return transport
+
+
+def loopback_udp_profile() -> Path:
+    """The installed Fast DDS profile of the ``udp`` transport."""
+    from ament_index_python.packages import get_package_share_directory
+
+    path = Path(get_package_share_directory(PACKAGE)) / "config" / LOOPBACK_UDP_PROFILE
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} is missing (is the package built?)")
+    return path
+
+
+def transport_env(transport: str, env: Mapping[str, str]) -> dict:
+    """``env`` with the node processes' variables of ``transport`` (``shm`` or ``udp``, as
+    :func:`resolve_transport` gives): for ``udp`` the profile and
+    ``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT`` (under ``LOCALHOST`` the rmw adds its
+    shared memory to any profile's transports; under ``SYSTEM_DEFAULT`` it takes the profile
+    as it is, which keeps every socket on 127.0.0.1). Raises ``ValueError`` when ``env``
+    names a Fast DDS profile of its own for ``udp``: one file is read, so the two would have
+    to be merged by hand."""
+    out = dict(env)
+    if transport == SHM:
+        return out
+    if transport != UDP:
+        raise ValueError(f"transport: expected {SHM} or {UDP}, got {transport!r}")
+    profile = str(loopback_udp_profile())
+    own = out.get(PROFILE_VAR)
+    if own and Path(own).resolve() != Path(profile).resolve():
+        raise ValueError(
+            f"the udp transport sets {PROFILE_VAR} to {profile}, and this environment names "
+            f"{own}: merge the two profiles into one file and set it, or use the shm transport"
+        )
+    out[PROFILE_VAR] = profile
+    out["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SYSTEM_DEFAULT"
+    return out
+
+
+def isolated_env(
+    domain: int | None = None, env: Mapping[str, str] | None = None, transport: str = SHM
+) -> dict:
     """The environment of a run (the one definition the scripts, the jobs and the tests use):
-    discovery on this machine only (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``), the domain
+    discovery on this machine only (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, or the
+    loopback-UDP profile for ``transport="udp"``: :func:`transport_env`), the domain
     ``domain``, else ``ROS_DOMAIN_ID`` if set, else one from this process's id; unbuffered
     Python output. ``env`` defaults to this process's environment, which is not changed."""
     out = dict(os.environ if env is None else env)
@@ -144,14 +208,17 @@ def isolated_env(domain: int | None = None, env: Mapping[str, str] | None = None
     elif not out.get("ROS_DOMAIN_ID"):
         out["ROS_DOMAIN_ID"] = str(os.getpid() % 100 + 1)
     out["PYTHONUNBUFFERED"] = "1"
-    return out
+    return transport_env(transport, out)
 
 
 def join(env: Mapping[str, str]) -> None:
     """Put this process in the run of ``env``: the launcher's own participants (observer,
-    monitor) must be in the same domain, with the same discovery range, as its nodes."""
-    for k in ISOLATION:
-        os.environ[k] = env[k]
+    monitor) must be in the same domain as its nodes, with discovery on this machine. They
+    take ``LOCALHOST`` whatever the nodes' transport: a process reads its Fast DDS profile
+    once, at its first participant, so a launcher flying runs of both transports could not
+    follow the second; a ``LOCALHOST`` participant meets a loopback-UDP one over UDP."""
+    os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 
 def node_command(name: str) -> list[str]:
