@@ -69,9 +69,10 @@ def new_domain() -> int:
     return 1 + (_BASE + _WORKER + (k % share) * _WORKERS) % DOMAINS
 
 
-def isolated_env(domain: int) -> dict[str, str]:
-    """The environment of a child process of a run on ``domain``."""
-    return gp.isolated_env(domain)
+def isolated_env(domain: int, transport: str = gp.SHM) -> dict[str, str]:
+    """The environment of a child process of a run on ``domain`` (``transport``: one of
+    :data:`kite_gu.graph.processes.TRANSPORTS` but ``auto``)."""
+    return gp.isolated_env(domain, transport=transport)
 
 
 @contextlib.contextmanager

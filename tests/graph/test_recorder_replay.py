@@ -77,7 +77,6 @@ class Ros:
 
     def __init__(self, tmp: Path):
         self.tmp = tmp
-        self.env = isolated_env(_domain())
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=_domain())
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -107,9 +106,12 @@ class Ros:
         self.nodes.remove(n)
         n.destroy_node()
 
-    def start(self, name: str, *params: str, tag: str) -> NodeProcess:
+    def start(self, name: str, *params: str, tag: str, transport: str = "shm") -> NodeProcess:
+        """``transport="udp"`` for a process this test will SIGKILL: over shared memory its
+        death could leave this process's participant deaf (docs/faults.md)."""
         args = ["-r", f"__node:={tag}"] + [a for p in params for a in ("-p", p)]
-        proc = NodeProcess(name, args, self.env, self.tmp / f"{tag}.log")
+        env = isolated_env(_domain(), transport=transport)
+        proc = NodeProcess(name, args, env, self.tmp / f"{tag}.log")
         self.procs.append(proc)
         return proc
 
@@ -289,6 +291,7 @@ def test_killed_recorder_bag_is_recovered_up_to_its_last_chunk(ros, tmp_path):
         "chunk_period:=0.1",
         "topics:=[/clock, /t_b/joints]",
         tag="rec_b",
+        transport="udp",
     )
     try:
         wait_for(
