@@ -416,3 +416,23 @@ def test_the_launchers_participants_keep_to_localhost_whatever_the_transport(mon
     assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     assert os.environ["ROS_DOMAIN_ID"] == "9"
     assert gp.PROFILE_VAR not in os.environ  # the nodes' profile stays theirs
+
+
+def test_full_cycle_takes_udp_for_a_kill_and_refuses_a_conflicting_profile(
+    tmp_path, monkeypatch, capsys
+):
+    from kite_gu import scenario
+    from kite_gu.graph import full_cycle
+
+    def sc(*faults: str) -> scenario.Scenario:
+        args = full_cycle.parser().parse_args([a for f in faults for a in ("--fault", f)])
+        return scenario.from_args(args)
+
+    assert full_cycle.transport_of("auto", sc("kill:controller_node@5")) == "udp"
+    assert full_cycle.transport_of("auto", sc("stop:estimator_node@5+1")) == "shm"
+    assert full_cycle.transport_of("shm", sc("kill:controller_node@5")) == "shm"
+    monkeypatch.setenv(gp.PROFILE_VAR, "/some/own.xml")
+    code = full_cycle.main(["--transport", "udp", "--out", str(tmp_path / "run")])
+    assert code == 2
+    assert "--transport: the udp transport sets" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()  # refused before the run's directory

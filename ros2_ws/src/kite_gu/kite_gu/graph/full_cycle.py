@@ -37,6 +37,7 @@ from kite_gu.graph.observe import NotConnected, Observer
 from kite_gu.graph.processes import (
     AUTO,
     TRANSPORTS,
+    UDP,
     Graph,
     Interrupted,
     interrupt_on_signals,
@@ -207,13 +208,18 @@ def resolve(args: argparse.Namespace) -> tuple[scenario.Scenario, Path]:
             f"--compose: process faults ({sc.process_faults[0].text()}) need the nodes as "
             "separate processes"
         )
-    kills = any(f.kind == "kill" for f in sc.process_faults)
     try:
-        isolated_env(transport=resolve_transport(args.transport, kills))
+        isolated_env(transport=transport_of(args.transport, sc))
     except ValueError as exc:
         raise ConfigError(f"--transport: {exc}") from None
     out = rundir.output_dir(args.out, args.default_out, "bag")
     return scenario.Scenario(params, sc.process_faults, sc.schedule), out
+
+
+def transport_of(choice: str, sc: scenario.Scenario) -> str:
+    """The nodes' transport (``shm`` or ``udp``) of a run of ``sc`` for the option's
+    ``choice``: ``auto`` takes ``udp`` when a process fault kills a node."""
+    return resolve_transport(choice, any(f.kind == "kill" for f in sc.process_faults))
 
 
 SCHEDULE_FILE = "schedule.yaml"
@@ -391,14 +397,13 @@ def run(
         raise ConfigError(f"rt_priority: {why}")  # before any process starts
     p = sc.params
     cycles = p.control.supervisor.cycles
-    kills = any(f.kind == "kill" for f in sc.process_faults)
-    transport = resolve_transport(opts.transport, kills)
+    transport = transport_of(opts.transport, sc)
     try:
         env = isolated_env(env=env, transport=transport)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     join(env)
-    if transport != resolve_transport(AUTO, False):
+    if transport == UDP:
         why = " (a node is killed: docs/faults.md)" if opts.transport == AUTO else ""
         say(f"the nodes' transport: {transport}{why}")
     if sc.schedule is not None:
