@@ -70,9 +70,11 @@ def reader() -> None:
         STATUS_PERIOD_S, lambda: print(f"status {node.count_publishers(TOPIC_W)}", flush=True)
     )
     print("ready", flush=True)
+    from rclpy.executors import ExternalShutdownException
+
     try:
         rclpy.spin(node)
-    except KeyboardInterrupt:  # the probe's SIGINT at its end
+    except (KeyboardInterrupt, ExternalShutdownException):  # the probe's SIGINT at its end
         pass
 
 
@@ -170,7 +172,7 @@ def probe(args: argparse.Namespace) -> int:
             finally:
                 w.send_signal(signal.SIGKILL)
                 w.wait()
-            kills += 1
+                kills += 1
             if kills % 100 == 0:
                 say(f"{kills} kills, {deaf} deaf")
     finally:
