@@ -151,3 +151,62 @@ def test_the_observer_waits_for_the_writers_matches(tmp_path, ros_env):
         obs.wait_for({}, 30.0, want)
         assert obs.unmatched(want) == {}
         assert set(g.stop().values()) <= {0, -15}
+
+
+def test_a_match_count_is_sure_only_when_every_subscription_is_wanted():
+    """The estimate writer's wanted count with the viewer: recorder and viewer without
+    sim_node (so 2 of 2 may be the recorder and the controller, whose subscription comes with
+    sim_node), all three with it; what full_cycle and the observer wait for."""
+    base = ["recorder_node", "estimator_node", "controller_node", "viz_node"]
+    assert topology.matches(base)["estimator_node"][itf.ESTIMATE] == 2
+    assert topology.matches([*base, "sim_node"])["estimator_node"][itf.ESTIMATE] == 3
+
+
+def test_the_observer_counts_its_own_diagnostics_subscription():
+    """Each node's /diagnostics writer must match the recorder's subscription and this
+    observer's: 1 of 1 could have been the observer alone."""
+    from types import SimpleNamespace
+
+    seen = {}
+
+    def wait_for(want, timeout, matched, namespace):
+        seen.update(want=want, matched=matched)
+
+    fake = SimpleNamespace(wait_for=wait_for)
+    Observer.wait_connected(fake, ["recorder_node", "estimator_node"], 1.0)
+    assert seen["want"][itf.DIAGNOSTICS] == (2, 2)  # estimator, recorder; recorder, observer
+    assert seen["matched"]["estimator_node"][itf.DIAGNOSTICS] == 2
+    Observer.wait_connected(fake, ["estimator_node"], 1.0)  # no recorder: the observer only
+    assert seen["want"][itf.DIAGNOSTICS] == (0, 1)
+    assert seen["matched"]["estimator_node"][itf.DIAGNOSTICS] == 1
+
+
+def test_full_cycle_waits_with_sim_node_among_the_nodes(tmp_path, monkeypatch):
+    """full_cycle starts sim_node before it waits, so it waits for sim_node's links too (the
+    controller's estimate subscription among them); here the wait is cut short at once."""
+    from kite_gu.graph import full_cycle
+    from kite_gu.graph.observe import NotConnected
+
+    asked = []
+
+    class Cut:
+        def __init__(self, _name):
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return None
+
+        def wait_connected(self, nodes, *args, **kw):
+            asked.append(list(nodes))
+            raise NotConnected({"cut": "short"}, 0.0)
+
+    monkeypatch.setattr(full_cycle, "Observer", Cut)
+    args = full_cycle.parser().parse_args(["--viz", "--out", str(tmp_path / "run")])
+    sc, out = full_cycle.resolve(args)
+    out = full_cycle.write_run(sc, out)
+    res = full_cycle.run(sc, out, full_cycle.Options.from_args(args), say=lambda _t: None)
+    assert res.monitor == 6  # the nodes did not come up: stopped
+    assert len(asked) == 1 and "sim_node" in asked[0] and "viz_node" in asked[0], asked

@@ -440,7 +440,16 @@ def run(
         ) as mon:
             try:
                 with Observer("full_cycle_observer") as obs:
-                    obs.wait_connected(nodes, opts.connect_timeout, namespace=opts.namespace)
+                    # sim_node among them: started already, it makes the control nodes'
+                    # lockstep inputs appear (topology.LOCKSTEP_INPUTS), and a writer's match
+                    # count is only sure when every subscription it may have matched is
+                    # wanted. Without sim_node the estimate writer's 2 of 2 (recorder, viewer)
+                    # was once the recorder and the controller: the viewer matched 1.47 s
+                    # into the run, its first 14 marker arrays never drawn (the graph tests
+                    # beside a busy loop, 2026-12-25)
+                    obs.wait_connected(
+                        [*nodes, "sim_node"], opts.connect_timeout, namespace=opts.namespace
+                    )
             except NotConnected as exc:
                 g.close()
                 say(f"the nodes did not come up ({exc}); see {out / 'logs'}/")

@@ -122,7 +122,13 @@ class Observer:
             itf.qualified(t, namespace): n for t, n in topology.links(nodes, subscribes).items()
         }
         more = {}  # the extra subscriptions, by contract name
-        for t, (p, s) in (extra or {}).items():
+        # this observer's own /diagnostics subscription too: a writer's match count is only
+        # sure when every subscription it may have matched is wanted (else 1 of 1 can be this
+        # observer, not the recorder)
+        extra = dict(extra or {})
+        p0, s0 = extra.get(itf.DIAGNOSTICS, (0, 0))
+        extra[itf.DIAGNOSTICS] = (p0, s0 + 1)
+        for t, (p, s) in extra.items():
             p0, s0 = want.get(t, (0, 0))
             want[t] = (p0 + p, s0 + s)
             more[itf.local_name(t, namespace)] = s
