@@ -5,7 +5,7 @@
 
 One long-lived reader process subscribes ``/probe/a`` and publishes ``/probe/b`` every
 2 ms; a writer process publishes its own pid on ``/probe/a`` every 1 ms and subscribes
-``/probe/b`` (both reliable, volatile, depth 1000: the QoS of the graph's streams). The loop:
+``/probe/b`` (both ``interface.STREAM_QOS``, the QoS of the graph's streams). The loop:
 start a writer, wait until the reader has heard that pid (at most ``--wait`` s), let it write
 for 0-0.3 s more, SIGKILL it, again. A writer the reader never hears is a *deaf* kill; the
 reader is then checked with the next writers (a deaf reader stays deaf: it is the wedge).
@@ -36,22 +36,13 @@ READER_PERIOD_S = 0.002
 STATUS_PERIOD_S = 5.0
 
 
-def _qos():
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=1000,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.VOLATILE,
-    )
-
-
 def reader() -> None:
     """The long-lived process: prints ``heard PID`` at the first message of each writer,
     ``status PUBLISHERS`` every 5 s (the graph's count of ``/probe/a`` publishers)."""
     import rclpy
     from std_msgs.msg import Int64
+
+    from kite_gu.ros.interface import STREAM_QOS
 
     rclpy.init()
     node = rclpy.create_node("kill_probe_reader")
@@ -62,8 +53,8 @@ def reader() -> None:
             heard.add(m.data)
             print(f"heard {m.data}", flush=True)
 
-    node.create_subscription(Int64, TOPIC_W, on_msg, _qos())
-    pub = node.create_publisher(Int64, TOPIC_R, _qos())
+    node.create_subscription(Int64, TOPIC_W, on_msg, STREAM_QOS)
+    pub = node.create_publisher(Int64, TOPIC_R, STREAM_QOS)
     own = Int64(data=os.getpid())
     node.create_timer(READER_PERIOD_S, lambda: pub.publish(own))
     node.create_timer(
@@ -83,10 +74,12 @@ def writer() -> None:
     import rclpy
     from std_msgs.msg import Int64
 
+    from kite_gu.ros.interface import STREAM_QOS
+
     rclpy.init()
     node = rclpy.create_node("kill_probe_writer")
-    pub = node.create_publisher(Int64, TOPIC_W, _qos())
-    node.create_subscription(Int64, TOPIC_R, lambda _m: None, _qos())
+    pub = node.create_publisher(Int64, TOPIC_W, STREAM_QOS)
+    node.create_subscription(Int64, TOPIC_R, lambda _m: None, STREAM_QOS)
     own = Int64(data=os.getpid())
     node.create_timer(WRITER_PERIOD_S, lambda: pub.publish(own))
     rclpy.spin(node)
