@@ -282,6 +282,7 @@ def test_no_record_flies_the_control_graph_alone(tmp_path):
     assert sorted(p.stem for p in (out / "logs").glob("*.log")) == [
         "controller_node",
         "estimator_node",
+        "monitor",  # the monitor's process (its stderr; its events go to the launcher)
         "reeling_node",
         "sim_node",
     ]

@@ -412,7 +412,11 @@ def test_the_launchers_participants_keep_to_localhost_whatever_the_transport(mon
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET")
     monkeypatch.setenv("ROS_DOMAIN_ID", "1")
     monkeypatch.delenv(gp.PROFILE_VAR, raising=False)
-    gp.join(gp.isolated_env(9, env={}, transport="udp"))
+    nodes = gp.isolated_env(9, env={}, transport="udp")
+    own = gp.launcher_env(nodes)  # the monitor's process
+    assert own["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    assert own["ROS_DOMAIN_ID"] == "9" and gp.PROFILE_VAR not in own
+    gp.join(nodes)  # this process's own participants (an observer)
     assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     assert os.environ["ROS_DOMAIN_ID"] == "9"
     assert gp.PROFILE_VAR not in os.environ  # the nodes' profile stays theirs
@@ -436,3 +440,96 @@ def test_full_cycle_takes_udp_for_a_kill_and_refuses_a_conflicting_profile(
     assert code == 2
     assert "--transport: the udp transport sets" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()  # refused before the run's directory
+
+
+# A monitor's process for MonitorProcess, without ROS: it logs its arguments, says what a run
+# says (kite_gu.graph.monitor.emit's events), and tears down only once its stdin is closed.
+FAKE_MONITOR = r"""
+import json, sys
+def emit(**e):
+    print(json.dumps(e), flush=True)
+print("argv " + " ".join(sys.argv[1:]), file=sys.stderr, flush=True)
+emit(say="[monitor] up")
+emit(connected=True)
+if "lost" in sys.argv:
+    sys.exit(0)
+emit(progress={"sim_t": 1.0, "phase": "traction", "cycle": 0, "cycles": 1, "missed": "0",
+               "real_time_factor": 2.0, "sim_real_time_factor": 2.5})
+emit(resume={"phase": "traction"})
+emit(due=1.5, resume={"phase": "traction", "cycle": 0.0, "side": -1.0})
+emit(end=3, sim_t=2.0, sim_rtf=float("nan"))
+sys.stdin.read()
+print("teardown", file=sys.stderr, flush=True)
+"""
+
+
+class _Faults:
+    """ProcessFaults' interface: carries out a fault once the sim time reaches it."""
+
+    def __init__(self, start: float, node: str):
+        from types import SimpleNamespace
+
+        self.todo = [SimpleNamespace(start=start, node=node)]
+        self.later: list = []
+        self.carried: list = []
+
+    def step(self, sim_t, resume):
+        while self.todo and sim_t >= self.todo[0].start:
+            self.carried.append((self.todo.pop(0).node, sim_t, dict(resume)))
+
+
+def _monitor_process(tmp_path, faults, *extra):
+    from kite_gu.graph.monitor import MonitorProcess
+
+    g = gp.Graph(tmp_path / "logs")
+    seen: dict = {"progress": [], "said": []}
+    mon = MonitorProcess(
+        g,
+        cycles=1,
+        connect=["sim_node"],
+        connect_timeout=5.0,
+        max_sim_time=2.0,
+        faults=faults,
+        on_progress=seen["progress"].append,
+        say=seen["said"].append,
+        command=[sys.executable, "-c", FAKE_MONITOR, *extra],
+    )
+    return g, mon, seen
+
+
+def test_the_monitor_process_reports_to_the_launcher_which_carries_out_the_faults(tmp_path):
+    """MonitorProcess: its command names what the process waits for and the fault times;
+    the process's lines are said, its progress passed on, a fault it says is due carried out
+    here with the controller's resume state, its exit code returned; it tears down only when
+    told (finish), after the nodes would be stopped."""
+    faults = _Faults(1.5, "controller_node")
+    g, mon, seen = _monitor_process(tmp_path, faults)
+    with g:
+        assert mon.wait_connected()
+        assert mon.run() == 3
+        assert mon.progress.sim_t == 2.0
+        log = tmp_path / "logs" / "monitor.log"
+        assert "teardown" not in log.read_text()  # still waiting for the launcher's word
+        assert mon.finish() == 0
+    text = log.read_text()
+    assert "teardown" in text
+    argv = text.splitlines()[0]
+    assert "--events" in argv and "--connect sim_node" in argv and "--max-sim-time 2.0" in argv
+    assert "--due 1.5" in argv and "--controller-state" in argv
+    assert seen["said"] == ["[monitor] up"]
+    assert [p.sim_t for p in seen["progress"]] == [1.0]
+    assert faults.carried == [
+        ("controller_node", 1.5, {"phase": "traction", "cycle": 0.0, "side": -1.0})
+    ]
+
+
+def test_a_monitor_process_that_ends_without_a_word_is_reported(tmp_path):
+    """A monitor's process that ends before it said how the run ended: EXIT_LOST, said."""
+    from kite_gu.graph.monitor import EXIT_LOST
+
+    g, mon, seen = _monitor_process(tmp_path, None, "lost")
+    with g:
+        assert mon.wait_connected()
+        assert mon.run() == EXIT_LOST
+        assert mon.finish() == 0
+    assert any("ended (exit 0) before the run did" in t for t in seen["said"]), seen["said"]

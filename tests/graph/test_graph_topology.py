@@ -185,25 +185,20 @@ def test_full_cycle_waits_with_sim_node_among_the_nodes(tmp_path, monkeypatch):
     """full_cycle starts sim_node before it waits, so it waits for sim_node's links too (the
     controller's estimate subscription among them); here the wait is cut short at once."""
     from kite_gu.graph import full_cycle
-    from kite_gu.graph.observe import NotConnected
 
     asked = []
 
     class Cut:
-        def __init__(self, _name):
-            pass
+        name = "monitor"
 
-        def __enter__(self):
-            return self
+        def __init__(self, _g, *, connect, **_kw):
+            asked.append(list(connect))
+            self.why = "cut short"
 
-        def __exit__(self, *exc):
-            return None
+        def wait_connected(self):
+            return False
 
-        def wait_connected(self, nodes, *args, **kw):
-            asked.append(list(nodes))
-            raise NotConnected({"cut": "short"}, 0.0)
-
-    monkeypatch.setattr(full_cycle, "Observer", Cut)
+    monkeypatch.setattr(full_cycle, "MonitorProcess", Cut)
     args = full_cycle.parser().parse_args(["--viz", "--out", str(tmp_path / "run")])
     sc, out = full_cycle.resolve(args)
     out = full_cycle.write_run(sc, out)

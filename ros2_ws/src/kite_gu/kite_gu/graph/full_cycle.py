@@ -8,8 +8,10 @@ The steps, in order: options (:func:`parser`, :func:`resolve`), the run's direct
 ``params.yaml``; the recorder, then the estimator, controller and reeling nodes (or one
 container of the three) and sim_node, all starting together; wait until the graph is
 connected (:mod:`kite_gu.graph.topology`, both sides of discovery and the writers' matches); the
-:class:`~kite_gu.graph.monitor.Monitor` until the cycles are done (carrying out the process
-faults on the processes); every node stopped at once, then the recorder; the bag's metrics.
+:class:`~kite_gu.graph.monitor.Monitor` until the cycles are done, in a process of its own
+(:class:`~kite_gu.graph.monitor.MonitorProcess`; the launcher carries out the process faults on
+the processes); every node stopped at once, then the recorder, then the monitor's process; the
+bag's metrics. The launcher itself holds no DDS participant.
 sim_node takes its first step only once its subscribers, the command publishers and every
 ``/clock`` subscription are there, the monitor's among them (:func:`sim_node_args`): not
 before the graph is connected. :func:`run` is the same job for Python callers (the paper
@@ -32,8 +34,7 @@ from kite_gu.core.errors import ConfigError
 from kite_gu.core.params import SystemParams, load_params, replace_path, to_mapping
 from kite_gu.core.schedule import write_schedule
 from kite_gu.graph import rundir, topology
-from kite_gu.graph.monitor import Monitor, ProcessFaults, Progress
-from kite_gu.graph.observe import NotConnected, Observer
+from kite_gu.graph.monitor import MonitorProcess, ProcessFaults, Progress
 from kite_gu.graph.processes import (
     AUTO,
     TRANSPORTS,
@@ -42,7 +43,7 @@ from kite_gu.graph.processes import (
     Interrupted,
     interrupt_on_signals,
     isolated_env,
-    join,
+    launcher_env,
     python_command,
     resolve_transport,
 )
@@ -264,6 +265,9 @@ class Options:
     transport: str = AUTO
     """the node processes' DDS transport, one of :data:`kite_gu.graph.processes.TRANSPORTS`
     (``auto``: :func:`kite_gu.graph.processes.resolve_transport` with the run's faults)"""
+    monitor_command: tuple[str, ...] = ()
+    """the monitor process's command (default ``python -m kite_gu.graph.monitor``): a test
+    puts a wrapper here"""
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> Options:
@@ -402,7 +406,6 @@ def run(
         env = isolated_env(env=env, transport=transport)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
-    join(env)
     if transport == UDP:
         why = " (a node is killed: docs/faults.md)" if opts.transport == AUTO else ""
         say(f"the nodes' transport: {transport}{why}")
@@ -428,52 +431,55 @@ def run(
         g.start_node("sim_node", sim_node_args(out, nodes), prefix=opts.control_prefix())
         t0 = time.monotonic()
         faults = ProcessFaults(list(sc.process_faults), g) if sc.process_faults else None
-        tick = (lambda: on_tick(g)) if on_tick else None
-        with Monitor(
-            cycles,
-            faults=faults,
-            on_progress=on_progress,
-            on_tick=tick,
-            say=own,
+        # the monitor in a process of its own, started now so that its participant is
+        # discovered meanwhile: this process holds no DDS participant, whose teardown could
+        # deadlock here (MonitorProcess). It waits for the graph with sim_node among the nodes:
+        # started already, sim_node makes the control nodes' lockstep inputs appear
+        # (topology.LOCKSTEP_INPUTS), and a writer's match count is only sure when every
+        # subscription it may have matched is wanted. Without sim_node the estimate writer's
+        # 2 of 2 (recorder, viewer) was once the recorder and the controller: the viewer
+        # matched 1.47 s into the run, its first 14 marker arrays never drawn (the graph tests
+        # beside a busy loop, 2026-12-25)
+        mon = MonitorProcess(
+            g,
+            cycles=cycles,
+            connect=[*nodes, "sim_node"],
+            connect_timeout=opts.connect_timeout,
+            max_sim_time=opts.max_sim_time or 1e9,
             namespace=opts.namespace,
-            subscribe=False,
-        ) as mon:
-            try:
-                with Observer("full_cycle_observer") as obs:
-                    # sim_node among them: started already, it makes the control nodes'
-                    # lockstep inputs appear (topology.LOCKSTEP_INPUTS), and a writer's match
-                    # count is only sure when every subscription it may have matched is
-                    # wanted. Without sim_node the estimate writer's 2 of 2 (recorder, viewer)
-                    # was once the recorder and the controller: the viewer matched 1.47 s
-                    # into the run, its first 14 marker arrays never drawn (the graph tests
-                    # beside a busy loop, 2026-12-25)
-                    obs.wait_connected(
-                        [*nodes, "sim_node"], opts.connect_timeout, namespace=opts.namespace
-                    )
-            except NotConnected as exc:
-                g.close()
-                say(f"the nodes did not come up ({exc}); see {out / 'logs'}/")
-                return Result(out, 6, None, 0.0, g.exited())
-            if opts.foxglove_port is not None:
-                say(
-                    f"Foxglove: connect to ws://127.0.0.1:{opts.foxglove_port} (the bridge's "
-                    "log names the port when 0 was asked), layout share/kite_gu/config/"
-                    "foxglove_layout.json"
-                )
-            # run() makes the monitor's subscriptions: now, with the graph connected
-            code = mon.run(max_sim_time=opts.max_sim_time or 1e9)
-            sim_t = mon.progress.sim_t
-            sim_rtf = mon.progress.sim_real_time_factor
+            faults=faults,
+            env=launcher_env(env),
+            on_progress=on_progress,
+            on_tick=(lambda: on_tick(g)) if on_tick else None,
+            say=own,
+            command=opts.monitor_command,
+        )
+        if not mon.wait_connected():
+            g.close()
+            say(f"the nodes did not come up ({mon.why}); see {out / 'logs'}/")
+            return Result(out, 6, None, 0.0, g.exited())
+        if opts.foxglove_port is not None:
+            say(
+                f"Foxglove: connect to ws://127.0.0.1:{opts.foxglove_port} (the bridge's "
+                "log names the port when 0 was asked), layout share/kite_gu/config/"
+                "foxglove_layout.json"
+            )
+        code = mon.run()
+        sim_t = mon.progress.sim_t
+        sim_rtf = mon.sim_rtf
         wall = time.monotonic() - t0
         # the nodes first, all at once, then the recorder (started first), which hears all;
         # in real time sim_node a moment before the others: it steps on its own timer, and the
-        # samples of its last steps are still to be answered (they are, in the bag)
+        # samples of its last steps are still to be answered (they are, in the bag); the
+        # monitor's process last, its teardown bounded (MonitorProcess.finish)
         realtime = p.sim.mode == "realtime"
         codes = g.stop(
+            [n for n in g.procs if n != mon.name],
             last=["recorder_node"] if opts.record else [],
             source=["sim_node"] if realtime else [],
             settle=REALTIME_STOP_SETTLE_S,
         )
+        mon.finish()
     if not opts.record:
         say(
             f"{sim_t:.1f} s of sim time in {wall:.1f} s wall, "

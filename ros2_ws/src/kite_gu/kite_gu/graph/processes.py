@@ -211,14 +211,28 @@ def isolated_env(
     return transport_env(transport, out)
 
 
+def launcher_env(env: Mapping[str, str]) -> dict:
+    """The environment of the launcher's own participants (its monitor's process, observers)
+    in the run of ``env``: this process's, in the run's domain, with discovery on this machine
+    (``LOCALHOST``, whatever the nodes' transport; see :func:`join`)."""
+    out = dict(os.environ)
+    out["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
+    out["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    out.pop("ROS_LOCALHOST_ONLY", None)
+    out["PYTHONUNBUFFERED"] = "1"
+    return out
+
+
 def join(env: Mapping[str, str]) -> None:
     """Put this process in the run of ``env``: the launcher's own participants (observer,
     monitor) must be in the same domain as its nodes, with discovery on this machine. They
     take ``LOCALHOST`` whatever the nodes' transport: a process reads its Fast DDS profile
     once, at its first participant, so a launcher flying runs of both transports could not
     follow the second; a ``LOCALHOST`` participant meets a loopback-UDP one over UDP."""
-    os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    own = launcher_env(env)
+    for k in ISOLATION:
+        os.environ[k] = own[k]
+    os.environ.pop("ROS_LOCALHOST_ONLY", None)
 
 
 def node_command(name: str) -> list[str]:
@@ -249,6 +263,10 @@ class Process:
     group: str = ""
     prefix: list[str] = field(default_factory=list)
     env: dict[str, str] | None = None
+    base_env: dict[str, str] | None = None
+    """the environment instead of the graph's (``env`` then on top of it)"""
+    pipes: bool = False
+    """stdin and stdout are pipes to the launcher (stderr alone goes to the log)"""
     popen: subprocess.Popen | None = None
     started: float = 0.0
     """wall time (``time.time()``) of the start"""
@@ -320,12 +338,18 @@ class Graph:
         prefix: Sequence[str] = (),
         env: Mapping[str, str] | None = None,
         log: str | None = None,
+        base_env: Mapping[str, str] | None = None,
+        pipes: bool = False,
     ) -> Process:
-        """Start ``prefix + argv`` as process ``name`` (its log ``<log or name>.log``)."""
+        """Start ``prefix + argv`` as process ``name`` (its log ``<log or name>.log``), in the
+        graph's environment (or ``base_env``) updated with ``env``; with ``pipes`` its stdin
+        and stdout are pipes (``popen.stdin``, ``popen.stdout``), its stderr the log."""
         if name in self.procs:
             raise ValueError(f"a process named {name!r} was started already")
         log_path = None if self.logs is None else self.logs / f"{log or name}.log"
         p = Process(name, list(argv), log_path, group, list(prefix), dict(env) if env else None)
+        p.base_env = dict(base_env) if base_env is not None else None
+        p.pipes = pipes
         with signals_deferred():  # held from its fork on
             self._spawn(p, append=False)
             self.procs[name] = p
@@ -350,7 +374,7 @@ class Graph:
         return self.start(name, argv, group=group, prefix=prefix, env=env)
 
     def _spawn(self, p: Process, append: bool) -> None:
-        env = dict(self.env)
+        env = dict(self.env if p.base_env is None else p.base_env)
         env.update(p.env or {})
         env.setdefault("PYTHONUNBUFFERED", "1")
         out = subprocess.DEVNULL
@@ -359,9 +383,9 @@ class Graph:
         try:
             p.popen = subprocess.Popen(
                 [*p.prefix, *p.argv],
-                stdin=subprocess.DEVNULL,
-                stdout=out,
-                stderr=subprocess.STDOUT,
+                stdin=subprocess.PIPE if p.pipes else subprocess.DEVNULL,
+                stdout=subprocess.PIPE if p.pipes else out,
+                stderr=out if p.pipes else subprocess.STDOUT,
                 env=env,
                 # its own process group: a Ctrl-C on the terminal reaches the launcher only,
                 # which then stops everything in order; SIGTERM if the launcher is killed
