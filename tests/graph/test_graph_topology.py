@@ -205,3 +205,62 @@ def test_full_cycle_waits_with_sim_node_among_the_nodes(tmp_path, monkeypatch):
     res = full_cycle.run(sc, out, full_cycle.Options.from_args(args), say=lambda _t: None)
     assert res.monitor == 6  # the nodes did not come up: stopped
     assert len(asked) == 1 and "sim_node" in asked[0] and "viz_node" in asked[0], asked
+
+
+def test_full_cycle_stops_sim_node_first_then_the_nodes_then_its_monitor(tmp_path, monkeypatch):
+    """The end of a run: sim_node STOP_SETTLE_S before the other nodes (in lockstep too: the
+    step the run ended at is answered before the nodes answering it stop), the recorder last
+    of the nodes, the monitor's process after all of them (its teardown bounded)."""
+    from kite_gu.graph import full_cycle
+
+    calls: list = []
+
+    class FakeGraph:
+        def __init__(self, *_a, **_kw):
+            self.procs: dict = {}
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return None
+
+        def start_node(self, name, *_a, **_kw):
+            self.procs[name] = None
+
+        def start(self, name, *_a, **_kw):
+            self.procs[name] = None
+
+        def stop(self, names=None, **kw):
+            calls.append(("stop", sorted(names), kw))
+            return {}
+
+    class FakeMonitor:
+        name = "monitor"
+        progress = full_cycle.Progress(sim_t=2.0)
+        sim_rtf = 1.0
+
+        def __init__(self, g, **_kw):
+            g.procs[self.name] = None
+
+        def wait_connected(self):
+            return True
+
+        def run(self):
+            return 3
+
+        def finish(self):
+            calls.append(("finish",))
+
+    monkeypatch.setattr(full_cycle, "Graph", FakeGraph)
+    monkeypatch.setattr(full_cycle, "MonitorProcess", FakeMonitor)
+    args = full_cycle.parser().parse_args(["--no-record", "--out", str(tmp_path / "run")])
+    sc, out = full_cycle.resolve(args)
+    out = full_cycle.write_run(sc, out)
+    res = full_cycle.run(sc, out, full_cycle.Options.from_args(args), say=lambda _t: None)
+    assert res.monitor == 3
+    assert sc.params.sim.mode == "lockstep"
+    stop, finish = calls
+    assert stop[0] == "stop" and "monitor" not in stop[1] and "sim_node" in stop[1]
+    assert stop[2]["source"] == ["sim_node"] and stop[2]["settle"] == full_cycle.STOP_SETTLE_S
+    assert finish == ("finish",)

@@ -51,11 +51,15 @@ from kite_gu.ros import interface as itf
 
 CONNECT_TIMEOUT_S = 60.0
 CONTROL_NODES = ("estimator_node", "controller_node", "reeling_node")
-REALTIME_STOP_SETTLE_S = 0.05
-"""wall seconds a real-time sim_node is stopped before the other nodes: five control periods,
-far below their input watchdogs (0.5-1 s), above the 2-4 steps by which a SCHED_FIFO sim_node
-outlived the others when all were stopped at once (the last steps' answers then missing from
-the bag, docs/benchmarks.md)"""
+STOP_SETTLE_S = 0.2
+"""wall seconds sim_node is stopped before the other nodes, so the samples of its last steps
+are answered (and recorded) before the nodes answering them stop; far below their input
+watchdogs (0.5-1 s). In real time (it was 50 ms there) the 2-4 steps by which a SCHED_FIFO
+sim_node outlived the others when all were stopped at once; in lockstep the one step the run
+ended at: stopped at once with the others, the last step's steering command of a 12 s run was
+once missing from its bag (the graph tests beside a busy loop; answers take 1-16 ms on this
+machine under load, and the launcher's own DDS teardown, which came before the stop until
+2026-12-25, had given them that time by accident: docs/benchmarks.md)"""
 
 
 # ------------------------------------------------------------------------------ options
@@ -468,16 +472,15 @@ def run(
         sim_t = mon.progress.sim_t
         sim_rtf = mon.sim_rtf
         wall = time.monotonic() - t0
-        # the nodes first, all at once, then the recorder (started first), which hears all;
-        # in real time sim_node a moment before the others: it steps on its own timer, and the
-        # samples of its last steps are still to be answered (they are, in the bag); the
-        # monitor's process last, its teardown bounded (MonitorProcess.finish)
-        realtime = p.sim.mode == "realtime"
+        # sim_node a moment before the other nodes (the samples of its last steps are still
+        # to be answered: they are, in the bag), then those all at once, then the recorder
+        # (started first), which hears all; the monitor's process last, its teardown bounded
+        # (MonitorProcess.finish)
         codes = g.stop(
             [n for n in g.procs if n != mon.name],
             last=["recorder_node"] if opts.record else [],
-            source=["sim_node"] if realtime else [],
-            settle=REALTIME_STOP_SETTLE_S,
+            source=["sim_node"],
+            settle=STOP_SETTLE_S,
         )
         mon.finish()
     if not opts.record:
