@@ -139,7 +139,6 @@ class Monitor:
         cycles: int = 0,
         *,
         on_progress: Callable[[Progress], None] | None = None,
-        on_tick: Callable[[], None] | None = None,
         say: Callable[[str], None] | None = None,
         namespace: str = "/",
         subscribe: bool = True,
@@ -170,7 +169,6 @@ class Monitor:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.on_progress = on_progress
-        self.on_tick = on_tick
         self.say = say or (lambda text: print(text, file=sys.stderr, flush=True))
         self.progress = Progress(cycles=cycles)
         self.wall0 = time.monotonic()
@@ -280,8 +278,6 @@ class Monitor:
                     self.due.pop(0)
                 if self.on_due is not None:
                     self.on_due(self.progress.sim_t, dict(self.resume))
-            if self.on_tick is not None:
-                self.on_tick()
             if self.done:
                 sim0, wall0 = self.done_at
                 if self.progress.sim_t >= sim0 + DONE_TAIL_S or now > wall0 + DONE_TAIL_WALL_S:
@@ -375,7 +371,7 @@ class MonitorProcess:
                 argv += ["--due", repr(f.start)]
             if any(f.node == "controller_node" for f in faults.todo):
                 argv.append("--controller-state")
-        self.g, self.name, self.faults = g, name, faults
+        self.name, self.faults = name, faults
         self.on_progress, self.on_tick = on_progress, on_tick
         self.say = say or (lambda text: print(text, file=sys.stderr, flush=True))
         self.connect_timeout = connect_timeout
@@ -415,13 +411,13 @@ class MonitorProcess:
             self.progress = Progress(**ev["progress"])
             if self.on_progress is not None:
                 self.on_progress(self.progress)
-        elif "resume" in ev and "due" not in ev:
-            self.resume = ev["resume"]
         elif "due" in ev:
             self.resume = ev["resume"]
             self.progress = replace(self.progress, sim_t=max(self.progress.sim_t, ev["due"]))
             if self.faults is not None:
                 self.faults.step(ev["due"], self.resume)
+        elif "resume" in ev:
+            self.resume = ev["resume"]
         elif "end" in ev:
             self.code = int(ev["end"])
             self.progress = replace(self.progress, sim_t=ev["sim_t"])
@@ -436,14 +432,14 @@ class MonitorProcess:
     def wait_connected(self) -> bool:
         """Until the process says whether the graph connected (its own time limit, then
         :data:`EXIT_NO_START`); False with :attr:`why` if not."""
-        end = time.monotonic() + self.connect_timeout + 30.0
+        limit = self.connect_timeout + 30.0
+        end = time.monotonic() + limit
         while self.connected is None and self.code is None:
             if not self.proc.running() and not self._sel.get_map():
                 self.why = f"the monitor's process ended (exit {self.proc.returncode})"
                 return False
             if time.monotonic() > end:
-                wait = self.connect_timeout + 30.0
-                self.why = f"the monitor's process said nothing within {wait:g} s"
+                self.why = f"the monitor's process said nothing within {limit:g} s"
                 return False
             self._pump(0.05)
         if self.connected is None:  # it ended first

@@ -347,9 +347,16 @@ class Graph:
         if name in self.procs:
             raise ValueError(f"a process named {name!r} was started already")
         log_path = None if self.logs is None else self.logs / f"{log or name}.log"
-        p = Process(name, list(argv), log_path, group, list(prefix), dict(env) if env else None)
-        p.base_env = dict(base_env) if base_env is not None else None
-        p.pipes = pipes
+        p = Process(
+            name,
+            list(argv),
+            log_path,
+            group,
+            list(prefix),
+            dict(env) if env else None,
+            base_env=dict(base_env) if base_env is not None else None,
+            pipes=pipes,
+        )
         with signals_deferred():  # held from its fork on
             self._spawn(p, append=False)
             self.procs[name] = p
